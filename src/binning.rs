@@ -1,0 +1,248 @@
+//! From positions to leaves: wrapping on periodic axes, leaf coordinates, the stencil reach.
+//!
+//! Every algorithm (octree, grid, brute force) starts from the same `Binning`, so they all test
+//! the same wrapped positions with the same shift vectors and agree to the last bit.
+
+use crate::error::Error;
+use crate::memory::vec_bytes;
+use crate::simulation_box::{Frame, SimulationBox};
+
+/// Leaves are enlarged by this relative amount (plus an absolute amount proportional to the
+/// coordinate scale, see `LEAF_MARGIN_ABSOLUTE`) so that rounding in the fractional transform can
+/// never put two points closer than the cutoff more than one leaf apart.
+const LEAF_MARGIN_RELATIVE: f64 = 1e-9;
+const LEAF_MARGIN_ABSOLUTE: f64 = 1e-12;
+/// Leaf coordinates are `u32` and octree depth at most 31.
+pub(crate) const MAX_LEAVES_PER_AXIS: f64 = (1u64 << 31) as f64;
+/// Points further than this many periods from the box are refused (image counts are i32).
+const MAX_IMAGE: f64 = 1e9;
+/// Refuse systems that would visit more periodic images than this per leaf.
+const MAX_STENCIL: f64 = 1e6;
+
+/// Positions prepared for a search.
+#[derive(Debug, Default)]
+pub(crate) struct Binning {
+    pub frame: Option<Frame>,
+    /// Leaves along each axis (on periodic axes they tile the period exactly).
+    pub dims: [u32; 3],
+    /// How many leaves apart two points closer than the cutoff can be, per axis.
+    pub reach: [i32; 3],
+    /// Positions with whole cell vectors removed on periodic axes: x' = x - image . rows.
+    pub wrapped: Vec<[f64; 3]>,
+    /// The whole cell vectors removed from each point; empty when no axis is periodic.
+    pub image: Vec<[i32; 3]>,
+    /// Leaf coordinates of each point.
+    pub coords: Vec<[u32; 3]>,
+    pub cutoff2: f64,
+    pub inclusive: bool,
+    /// Leaf offsets within reach that are positive in lexicographic order: meeting each image
+    /// pair (i, j, S) / (j, i, -S) from exactly one side.
+    pub half_stencil: Vec<[i32; 3]>,
+}
+
+impl Binning {
+    /// Validates the input and bins it. On error `self` may be partly overwritten, but it is
+    /// private scratch: nothing the caller sees has changed.
+    pub fn prepare(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        cutoff: f64,
+        inclusive: bool,
+    ) -> Result<(), Error> {
+        validate(points, cutoff)?;
+        let frame = Frame::new(simbox)?;
+        let periodic = frame.periodic;
+
+        let mut scale: f64 = 0.0;
+        for p in points {
+            for v in p {
+                scale = scale.max(v.abs());
+            }
+        }
+        for k in 0..3 {
+            if periodic[k] {
+                for v in frame.basis[k] {
+                    scale = scale.max(v.abs());
+                }
+            }
+        }
+        let leaf_side = cutoff * (1.0 + LEAF_MARGIN_RELATIVE) + LEAF_MARGIN_ABSOLUTE * scale;
+
+        // Fractional coordinates; open axes are measured from the lowest point.
+        self.wrapped.clear();
+        self.image.clear();
+        self.coords.clear();
+        let mut lowest = [f64::INFINITY; 3];
+        let mut highest = [f64::NEG_INFINITY; 3];
+        for p in points {
+            let s = frame.fractional(*p);
+            for k in 0..3 {
+                if !periodic[k] {
+                    lowest[k] = lowest[k].min(s[k]);
+                    highest[k] = highest[k].max(s[k]);
+                }
+            }
+        }
+
+        let mut dims = [1u32; 3];
+        let mut reach = [1i32; 3];
+        let mut stencil = 1.0;
+        for k in 0..3 {
+            let leaves = if periodic[k] {
+                (frame.face_distance[k] / leaf_side).floor().max(1.0)
+            } else if points.is_empty() {
+                1.0
+            } else {
+                ((highest[k] - lowest[k]) / leaf_side).floor() + 1.0
+            };
+            if leaves.is_nan() || leaves >= MAX_LEAVES_PER_AXIS {
+                return Err(Error::ExtentTooLarge { axis: k, leaves });
+            }
+            dims[k] = leaves as u32;
+            if periodic[k] {
+                // Leaves are at least `leaf_side` wide unless the box is narrower than the cutoff,
+                // where one leaf spans the box and several images must be visited.
+                let width = frame.face_distance[k] / leaves;
+                reach[k] = (leaf_side / width).ceil().clamp(1.0, 1e9) as i32;
+            }
+            stencil *= (2 * reach[k] + 1) as f64;
+        }
+        if stencil > MAX_STENCIL {
+            return Err(Error::TooManyImages { images: stencil });
+        }
+
+        let any_periodic = periodic.iter().any(|&p| p);
+        self.wrapped.reserve_exact(points.len());
+        self.coords.reserve_exact(points.len());
+        if any_periodic {
+            self.image.reserve_exact(points.len());
+        }
+        for (index, p) in points.iter().enumerate() {
+            let mut s = frame.fractional(*p);
+            let mut image = [0i32; 3];
+            let mut c = [0u32; 3];
+            for k in 0..3 {
+                let cell = if periodic[k] {
+                    let n = s[k].floor();
+                    if n.abs() > MAX_IMAGE {
+                        return Err(Error::FarOutsideBox { index, images: n });
+                    }
+                    image[k] = n as i32;
+                    s[k] -= n;
+                    s[k] * dims[k] as f64
+                } else {
+                    (s[k] - lowest[k]) / leaf_side
+                };
+                // Clamping only moves points that rounding put a hair outside their leaf.
+                c[k] = (cell.floor().max(0.0) as u32).min(dims[k] - 1);
+            }
+            let x = if image == [0; 3] {
+                *p
+            } else {
+                let v = frame.shift_vector(image);
+                [p[0] - v[0], p[1] - v[1], p[2] - v[2]]
+            };
+            self.wrapped.push(x);
+            self.coords.push(c);
+            if any_periodic {
+                self.image.push(image);
+            }
+        }
+        self.half_stencil.clear();
+        for dx in -reach[0]..=reach[0] {
+            for dy in -reach[1]..=reach[1] {
+                for dz in -reach[2]..=reach[2] {
+                    if [dx, dy, dz] > [0, 0, 0] {
+                        self.half_stencil.push([dx, dy, dz]);
+                    }
+                }
+            }
+        }
+        self.dims = dims;
+        self.reach = reach;
+        self.cutoff2 = cutoff * cutoff;
+        self.inclusive = inclusive;
+        self.frame = Some(frame);
+        Ok(())
+    }
+
+    pub fn frame(&self) -> &Frame {
+        self.frame.as_ref().expect("prepare succeeded")
+    }
+
+    /// Whether a squared distance passes the cutoff test.
+    #[inline(always)]
+    pub fn accepts(&self, d2: f64) -> bool {
+        if self.inclusive {
+            d2 <= self.cutoff2
+        } else {
+            d2 < self.cutoff2
+        }
+    }
+
+    /// The shift of the input positions for a pair found with leaf-level shift `s` between
+    /// wrapped points i and j: x = x' + image . rows, so S = s - image_j + image_i.
+    #[inline(always)]
+    pub fn input_shift(&self, i: usize, j: usize, s: [i32; 3]) -> [i32; 3] {
+        if self.image.is_empty() {
+            return s;
+        }
+        let (a, b) = (self.image[i], self.image[j]);
+        [s[0] - b[0] + a[0], s[1] - b[1] + a[1], s[2] - b[2] + a[2]]
+    }
+
+    /// Bytes held by the per-point arrays.
+    pub fn bytes(&self) -> usize {
+        vec_bytes(&self.wrapped) + vec_bytes(&self.image) + vec_bytes(&self.coords) + vec_bytes(&self.half_stencil)
+    }
+
+    pub fn half_stencil_len(&self) -> usize {
+        self.half_stencil.len()
+    }
+
+    /// Every offset within reach but (0, 0, 0), as the paper's per-point search visits them.
+    pub fn full_stencil(&self) -> impl Iterator<Item = [i32; 3]> + '_ {
+        self.half_stencil.iter().flat_map(|&d| [[-d[0], -d[1], -d[2]], d])
+    }
+
+    /// The leaf reached from `coord` by `offset`, with the leaf-level shift, or None when it
+    /// falls outside an open axis.
+    #[inline]
+    pub fn offset_leaf(&self, coord: [u32; 3], offset: [i32; 3]) -> Option<([u32; 3], [i32; 3])> {
+        let periodic = self.frame().periodic;
+        let mut target = [0u32; 3];
+        let mut shift = [0i32; 3];
+        for k in 0..3 {
+            let m = self.dims[k] as i64;
+            let t = coord[k] as i64 + offset[k] as i64;
+            if periodic[k] {
+                let q = t.div_euclid(m);
+                shift[k] = q as i32;
+                target[k] = (t - q * m) as u32;
+            } else if t < 0 || t >= m {
+                return None;
+            } else {
+                target[k] = t as u32;
+            }
+        }
+        Some((target, shift))
+    }
+}
+
+fn validate(points: &[[f64; 3]], cutoff: f64) -> Result<(), Error> {
+    if !(cutoff.is_finite() && cutoff > 0.0) {
+        return Err(Error::InvalidCutoff(cutoff));
+    }
+    if points.len() >= u32::MAX as usize {
+        return Err(Error::TooManyPoints(points.len()));
+    }
+    for (index, p) in points.iter().enumerate() {
+        for (axis, &value) in p.iter().enumerate() {
+            if !value.is_finite() {
+                return Err(Error::NonFinitePosition { index, axis, value });
+            }
+        }
+    }
+    Ok(())
+}

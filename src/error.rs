@@ -1,0 +1,107 @@
+//! The errors a search can return. Every check runs before anything is written, so an error
+//! leaves a list from an earlier call untouched.
+
+use std::fmt;
+
+/// Why a search was refused. Each variant names the offending input.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Error {
+    /// A coordinate is NaN or infinite.
+    NonFinitePosition {
+        /// Index of the point.
+        index: usize,
+        /// Axis (0 = x, 1 = y, 2 = z).
+        axis: usize,
+        /// The value found.
+        value: f64,
+    },
+    /// The cutoff is NaN, infinite, zero or negative.
+    InvalidCutoff(f64),
+    /// An entry of a periodic box row is NaN or infinite.
+    NonFiniteBox {
+        /// Row of the box (cell vector).
+        row: usize,
+    },
+    /// The periodic rows of the box are (nearly) linearly dependent.
+    SingularBox {
+        /// The volume of the periodic rows divided by the product of their lengths (1 for
+        /// orthogonal rows, 0 for degenerate ones).
+        relative_volume: f64,
+    },
+    /// More points than the 32-bit pair indices can address.
+    TooManyPoints(usize),
+    /// The points span more leaves along one axis than the octree addresses (2^31).
+    ExtentTooLarge {
+        /// Axis of the fractional coordinate.
+        axis: usize,
+        /// Leaves needed along that axis.
+        leaves: f64,
+    },
+    /// A point lies so many periods away from the box that its image count overflows.
+    FarOutsideBox {
+        /// Index of the point.
+        index: usize,
+        /// Periods between the point and the box.
+        images: f64,
+    },
+    /// The dense grid would need more cells than it is allowed to allocate.
+    GridTooLarge {
+        /// Cells the grid would need.
+        cells: f64,
+        /// The limit.
+        limit: usize,
+    },
+    /// A periodic image count (cutoff divided by the box width) so large that the number of
+    /// images to visit is absurd.
+    TooManyImages {
+        /// Images that would be visited per leaf.
+        images: f64,
+    },
+}
+
+/// Largest relative volume of the periodic rows that counts as singular.
+pub const SINGULAR_BOX_TOLERANCE: f64 = 1e-10;
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::NonFinitePosition { index, axis, value } => {
+                write!(f, "point {index} has a non-finite coordinate {} = {value}", ["x", "y", "z"][*axis])
+            }
+            Error::InvalidCutoff(c) => {
+                write!(f, "cutoff must be finite and positive, got {c}")
+            }
+            Error::NonFiniteBox { row } => {
+                write!(f, "periodic box row {row} has a non-finite entry")
+            }
+            Error::SingularBox { relative_volume } => write!(
+                f,
+                "periodic box rows are singular: relative volume {relative_volume:e} is below \
+                 the tolerance {SINGULAR_BOX_TOLERANCE:e}"
+            ),
+            Error::TooManyPoints(n) => {
+                write!(f, "{n} points is more than the {} that 32-bit pair indices address", u32::MAX)
+            }
+            Error::ExtentTooLarge { axis, leaves } => write!(
+                f,
+                "points span {leaves:e} leaves along axis {axis}, more than 2^31: \
+                 raise the cutoff or split the system"
+            ),
+            Error::FarOutsideBox { index, images } => {
+                write!(f, "point {index} lies {images:e} periods outside the periodic box")
+            }
+            Error::GridTooLarge { cells, limit } => write!(
+                f,
+                "the dense grid would need {cells:e} cells, more than its limit of {limit}: \
+                 use the OCTREE algorithm, whose memory follows the particles"
+            ),
+            Error::TooManyImages { images } => write!(
+                f,
+                "the cutoff is so much larger than the periodic box that {images:e} images \
+                 would be visited per leaf"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for Error {}

@@ -1,0 +1,117 @@
+//! The dense uniform grid, the paper's baseline: one cell per leaf position over the whole
+//! bounding box, empty or not. Its memory follows the volume, which is what the octree avoids.
+
+use crate::binning::Binning;
+use crate::error::Error;
+use crate::kernel::{resize_exact, LeafSet, SortedPoints};
+use crate::memory::vec_bytes;
+use crate::paper_form::ChainIndex;
+
+/// Most cells the dense grid may allocate (1 GiB of `u32` cell heads).
+pub const GRID_CELL_LIMIT: usize = 1 << 28;
+
+/// Cells the grid needs for a binning, or the error that it needs too many.
+pub(crate) fn grid_cells(binning: &Binning) -> Result<usize, Error> {
+    let cells: f64 = binning.dims.iter().map(|&d| d as f64).product();
+    if cells > GRID_CELL_LIMIT as f64 {
+        return Err(Error::GridTooLarge { cells, limit: GRID_CELL_LIMIT });
+    }
+    Ok(cells as usize)
+}
+
+#[inline(always)]
+fn linear(dims: [u32; 3], c: [u32; 3]) -> usize {
+    c[0] as usize + dims[0] as usize * (c[1] as usize + dims[1] as usize * c[2] as usize)
+}
+
+#[inline(always)]
+fn coordinates(dims: [u32; 3], cell: usize) -> [u32; 3] {
+    let (nx, ny) = (dims[0] as usize, dims[1] as usize);
+    [(cell % nx) as u32, ((cell / nx) % ny) as u32, (cell / (nx * ny)) as u32]
+}
+
+/// The grid with points sorted by cell (counting sort), for the leaf-pair traversal.
+#[derive(Debug, Default)]
+pub(crate) struct Grid {
+    sorted: SortedPoints,
+    dims: [u32; 3],
+    /// Cell of each point (scratch for the sort).
+    cell: Vec<u32>,
+}
+
+impl Grid {
+    pub fn build(&mut self, binning: &Binning, cells: usize) {
+        self.dims = binning.dims;
+        resize_exact(&mut self.cell, binning.coords.len(), 0);
+        for (c, coord) in self.cell.iter_mut().zip(&binning.coords) {
+            *c = linear(self.dims, *coord) as u32;
+        }
+        self.sorted.sort(binning, &self.cell, cells);
+    }
+
+    /// The cell heads: the part that follows space.
+    pub fn cell_bytes(&self) -> usize {
+        vec_bytes(&self.sorted.start)
+    }
+
+    pub fn search_bytes(&self) -> usize {
+        self.cell_bytes() + self.sorted.point_bytes() + vec_bytes(&self.cell)
+    }
+}
+
+impl LeafSet for Grid {
+    fn sorted(&self) -> &SortedPoints {
+        &self.sorted
+    }
+
+    #[inline]
+    fn half_neighbors(&self, binning: &Binning, leaf: usize, out: &mut Vec<(u32, [i32; 3])>) {
+        let c = coordinates(self.dims, leaf);
+        for &d in &binning.half_stencil {
+            if let Some((t, shift)) = binning.offset_leaf(c, d) {
+                out.push((linear(self.dims, t) as u32, shift));
+            }
+        }
+    }
+}
+
+/// The grid as the paper's linked-list method: a dense array of chain heads.
+#[derive(Debug, Default)]
+pub(crate) struct GridChains {
+    dims: [u32; 3],
+    heads: Vec<u32>,
+}
+
+impl GridChains {
+    pub fn reset(&mut self, binning: &Binning, cells: usize) {
+        self.dims = binning.dims;
+        resize_exact(&mut self.heads, cells, 0);
+        self.heads.fill(crate::octree::EMPTY);
+    }
+
+    pub fn bytes(&self) -> usize {
+        vec_bytes(&self.heads)
+    }
+}
+
+impl ChainIndex for GridChains {
+    type Slot = usize;
+    type Location = usize;
+
+    fn insert(&mut self, coord: [u32; 3]) -> (usize, usize) {
+        let c = linear(self.dims, coord);
+        (c, c)
+    }
+
+    fn neighbor(&self, binning: &Binning, _: &usize, coord: [u32; 3], d: [i32; 3]) -> Option<(usize, [i32; 3])> {
+        binning.offset_leaf(coord, d).map(|(t, shift)| (linear(self.dims, t), shift))
+    }
+
+    fn head(&self, slot: usize) -> u32 {
+        self.heads[slot]
+    }
+
+    fn set_head(&mut self, slot: usize, value: u32) {
+        self.heads[slot] = value;
+    }
+}

@@ -1,0 +1,293 @@
+//! The output of a search: a neighbour list, or pairs handed one by one to a visitor.
+
+use crate::kernel::PairSink;
+use crate::memory::vec_bytes;
+use crate::options::{Algorithm, Options};
+use std::ops::ControlFlow;
+
+/// One pair as handed to a visitor: r_ij = x_j - x_i + shift . box is `vector`.
+///
+/// ```
+/// let p = octocell::Pair { i: 0, j: 1, shift: [0; 3], vector: [3.0, 4.0, 0.0], distance2: 25.0 };
+/// assert_eq!(p.distance(), 5.0);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pair {
+    /// First point.
+    pub i: usize,
+    /// Second point.
+    pub j: usize,
+    /// Integer shift S of the input positions.
+    pub shift: [i32; 3],
+    /// r_ij.
+    pub vector: [f64; 3],
+    /// |r_ij|^2.
+    pub distance2: f64,
+}
+
+impl Pair {
+    /// |r_ij|, computed on demand.
+    ///
+    /// ```
+    /// let p = octocell::Pair { i: 0, j: 0, shift: [1, 0, 0], vector: [2.0, 0.0, 0.0], distance2: 4.0 };
+    /// assert_eq!(p.distance(), 2.0);
+    /// ```
+    pub fn distance(&self) -> f64 {
+        self.distance2.sqrt()
+    }
+}
+
+/// What the caller asked to be stored.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct Wanted {
+    pub full: bool,
+    pub shifts: bool,
+    pub distances: bool,
+    pub vectors: bool,
+}
+
+impl Wanted {
+    pub fn of(options: &Options) -> Self {
+        Wanted {
+            full: options.full,
+            shifts: options.return_shifts,
+            distances: options.return_distances,
+            vectors: options.return_vectors,
+        }
+    }
+}
+
+/// Growable pair storage; only the requested columns are filled.
+#[derive(Debug, Default)]
+pub(crate) struct PairBuffers {
+    pub wanted: Wanted,
+    pub pairs: Vec<[u32; 2]>,
+    pub shifts: Vec<[i32; 3]>,
+    pub distances: Vec<f64>,
+    pub vectors: Vec<[f64; 3]>,
+}
+
+impl PairBuffers {
+    /// Empties the buffers for a new search; columns not wanted are freed.
+    pub fn reset(&mut self, wanted: Wanted) {
+        self.wanted = wanted;
+        self.pairs.clear();
+        for_column(&mut self.shifts, wanted.shifts);
+        for_column(&mut self.distances, wanted.distances);
+        for_column(&mut self.vectors, wanted.vectors);
+    }
+
+    pub fn append(&mut self, other: &PairBuffers) {
+        self.pairs.extend_from_slice(&other.pairs);
+        self.shifts.extend_from_slice(&other.shifts);
+        self.distances.extend_from_slice(&other.distances);
+        self.vectors.extend_from_slice(&other.vectors);
+    }
+
+    pub fn reserve_exact(&mut self, n: usize) {
+        self.pairs.reserve_exact(n);
+        if self.wanted.shifts {
+            self.shifts.reserve_exact(n);
+        }
+        if self.wanted.distances {
+            self.distances.reserve_exact(n);
+        }
+        if self.wanted.vectors {
+            self.vectors.reserve_exact(n);
+        }
+    }
+
+    pub fn bytes(&self) -> usize {
+        vec_bytes(&self.pairs) + vec_bytes(&self.shifts) + vec_bytes(&self.distances) + vec_bytes(&self.vectors)
+    }
+
+    #[inline(always)]
+    fn push(&mut self, i: u32, j: u32, shift: [i32; 3], vector: [f64; 3], d: f64) {
+        self.pairs.push([i, j]);
+        if self.wanted.shifts {
+            self.shifts.push(shift);
+        }
+        if self.wanted.distances {
+            self.distances.push(d);
+        }
+        if self.wanted.vectors {
+            self.vectors.push(vector);
+        }
+    }
+}
+
+fn for_column<T>(v: &mut Vec<T>, wanted: bool) {
+    if wanted {
+        v.clear();
+    } else {
+        *v = Vec::new();
+    }
+}
+
+impl PairSink for PairBuffers {
+    #[inline(always)]
+    fn pair(&mut self, i: u32, j: u32, shift: [i32; 3], vector: [f64; 3], d2: f64) -> ControlFlow<()> {
+        let d = if self.wanted.distances { d2.sqrt() } else { 0.0 };
+        self.push(i, j, shift, vector, d);
+        if self.wanted.full {
+            self.push(j, i, [-shift[0], -shift[1], -shift[2]], [-vector[0], -vector[1], -vector[2]], d);
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// Hands each pair to a closure; a full list calls it for both orientations.
+pub(crate) struct VisitorSink<F> {
+    pub full: bool,
+    pub visit: F,
+}
+
+impl<F: FnMut(Pair) -> ControlFlow<()>> PairSink for VisitorSink<F> {
+    #[inline(always)]
+    fn pair(&mut self, i: u32, j: u32, shift: [i32; 3], vector: [f64; 3], d2: f64) -> ControlFlow<()> {
+        let (i, j) = (i as usize, j as usize);
+        (self.visit)(Pair { i, j, shift, vector, distance2: d2 })?;
+        if self.full {
+            let back = Pair {
+                i: j,
+                j: i,
+                shift: [-shift[0], -shift[1], -shift[2]],
+                vector: [-vector[0], -vector[1], -vector[2]],
+                distance2: d2,
+            };
+            (self.visit)(back)?;
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// A neighbour list: pairs, and the columns that were asked for.
+///
+/// ```
+/// use octocell::{neighbor_list, Options, SimulationBox};
+/// let points = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [5.0, 0.0, 0.0]];
+/// let options = Options { return_distances: true, ..Options::new(1.5) };
+/// let list = neighbor_list(&points, &SimulationBox::open(), &options).unwrap();
+/// assert_eq!(list.len(), 1);
+/// assert_eq!(list.distances().unwrap(), &[1.0]);
+/// assert!(list.vectors().is_none());
+/// ```
+#[derive(Debug, Default)]
+pub struct NeighborList {
+    pub(crate) buffers: PairBuffers,
+    pub(crate) cell_bytes: usize,
+    pub(crate) search_bytes: usize,
+    pub(crate) algorithm: Algorithm,
+}
+
+impl NeighborList {
+    /// Number of pairs.
+    ///
+    /// ```
+    /// assert_eq!(octocell::NeighborList::default().len(), 0);
+    /// ```
+    pub fn len(&self) -> usize {
+        self.buffers.pairs.len()
+    }
+
+    /// Whether the list holds no pair.
+    ///
+    /// ```
+    /// assert!(octocell::NeighborList::default().is_empty());
+    /// ```
+    pub fn is_empty(&self) -> bool {
+        self.buffers.pairs.is_empty()
+    }
+
+    /// The pairs (i, j).
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0]], &SimulationBox::open(), &Options::new(1.0)).unwrap();
+    /// let [i, j] = list.pairs()[0];
+    /// assert_eq!((i.min(j), i.max(j)), (0, 1));
+    /// ```
+    pub fn pairs(&self) -> &[[u32; 2]] {
+        &self.buffers.pairs
+    }
+
+    /// The shift S of each pair, if asked for.
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let list = neighbor_list(&[[0.1, 0.0, 0.0], [3.9, 0.0, 0.0]], &SimulationBox::cubic(4.0), &Options::new(1.0)).unwrap();
+    /// let s = list.shifts().unwrap()[0];
+    /// assert_eq!(s[0].abs(), 1);
+    /// ```
+    pub fn shifts(&self) -> Option<&[[i32; 3]]> {
+        self.buffers.wanted.shifts.then_some(&self.buffers.shifts[..])
+    }
+
+    /// |r_ij| of each pair, if asked for.
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0]], &SimulationBox::open(), &Options::new(1.0)).unwrap();
+    /// assert!(list.distances().is_none());
+    /// ```
+    pub fn distances(&self) -> Option<&[f64]> {
+        self.buffers.wanted.distances.then_some(&self.buffers.distances[..])
+    }
+
+    /// r_ij of each pair, if asked for.
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let o = Options { return_vectors: true, full: true, ..Options::new(1.0) };
+    /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0]], &SimulationBox::open(), &o).unwrap();
+    /// assert_eq!(list.vectors().unwrap().len(), 2);
+    /// ```
+    pub fn vectors(&self) -> Option<&[[f64; 3]]> {
+        self.buffers.wanted.vectors.then_some(&self.buffers.vectors[..])
+    }
+
+    /// Whether this is a full list (both orientations of each pair).
+    ///
+    /// ```
+    /// assert!(!octocell::NeighborList::default().is_full());
+    /// ```
+    pub fn is_full(&self) -> bool {
+        self.buffers.wanted.full
+    }
+
+    /// Peak bytes of the part of the search that follows space (tree nodes and leaf tables, or
+    /// grid cells), counted from the allocations.
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let list = neighbor_list(&[[0.0; 3]], &SimulationBox::open(), &Options::new(1.0)).unwrap();
+    /// assert!(list.cell_bytes() <= list.search_bytes());
+    /// ```
+    pub fn cell_bytes(&self) -> usize {
+        self.cell_bytes
+    }
+
+    /// Peak bytes of everything the search held (cells plus per-point arrays and scratch),
+    /// output arrays excluded.
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let list = neighbor_list(&[[0.0; 3], [1.0; 3]], &SimulationBox::open(), &Options::new(1.0)).unwrap();
+    /// assert!(list.search_bytes() > 0);
+    /// ```
+    pub fn search_bytes(&self) -> usize {
+        self.search_bytes
+    }
+
+    /// The algorithm that ran (what AUTO resolved to).
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let o = Options { algorithm: Algorithm::Grid, ..Options::new(1.0) };
+    /// let list = neighbor_list(&[[0.0; 3]], &SimulationBox::open(), &o).unwrap();
+    /// assert_eq!(list.algorithm(), Algorithm::Grid);
+    /// ```
+    pub fn algorithm(&self) -> Algorithm {
+        self.algorithm
+    }
+}

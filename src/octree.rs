@@ -1,0 +1,307 @@
+//! The octree of the paper's Algorithm 1: a cube of 2^D leaves, all leaves at one depth, inner
+//! nodes created only where points are.
+//!
+//! Every node is an array of 8 `u32`. Nodes above the lowest level hold child node ids; the
+//! lowest inner nodes hold one entry per child leaf (the paper's `hoc`): whatever the search
+//! stores there (the head of a point chain, or a leaf number). `EMPTY` marks an absent child.
+
+use crate::adjacency::{adjacent_leaf, direction_block, MAX_DEPTH};
+use crate::binning::Binning;
+use crate::kernel::{resize_exact, LeafSet, SortedPoints};
+use crate::memory::vec_bytes;
+use crate::paper_form::within_cube_step;
+
+/// An absent child node or an empty leaf.
+pub(crate) const EMPTY: u32 = u32::MAX;
+
+/// Where a leaf sits in the tree: the node at each level and the child position taken.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LeafPath {
+    /// `stack[d]` is the node at level d (0 = lowest inner node, depth-1 = root).
+    pub stack: [u32; MAX_DEPTH],
+    /// `index[d]` is the child position taken below `stack[d]`.
+    pub index: [u8; MAX_DEPTH],
+}
+
+impl LeafPath {
+    /// The lowest inner node and the leaf's entry in it.
+    #[inline]
+    pub fn slot(&self) -> (u32, u8) {
+        (self.stack[0], self.index[0])
+    }
+}
+
+#[derive(Debug, Default)]
+pub(crate) struct Octree {
+    /// Levels of inner nodes; the cube has 2^depth leaves per side.
+    depth: usize,
+    nodes: Vec<[u32; 8]>,
+}
+
+/// Child position of leaf coordinates at level d (bit 0 = x, 1 = y, 2 = z).
+#[inline(always)]
+fn child_position(coord: [u32; 3], level: usize) -> u8 {
+    ((coord[0] >> level & 1) | (coord[1] >> level & 1) << 1 | (coord[2] >> level & 1) << 2) as u8
+}
+
+impl Octree {
+    /// Step (1): the smallest cube of side 2^n leaves (n >= 1) that covers `dims` leaves.
+    pub fn reset(&mut self, dims: [u32; 3]) {
+        let largest = dims.iter().copied().max().unwrap_or(1).max(2);
+        self.depth = (u32::BITS - (largest - 1).leading_zeros()) as usize;
+        debug_assert!(self.depth <= MAX_DEPTH && (1u64 << self.depth) >= largest as u64);
+        self.nodes.clear();
+        self.nodes.push([EMPTY; 8]); // the root
+    }
+
+    #[cfg(test)]
+    pub fn depth(&self) -> usize {
+        self.depth
+    }
+
+    const ROOT: u32 = 0;
+
+    /// Step (3): walks from the root to the leaf of `coord`, creating the missing inner nodes,
+    /// and returns the leaf's path.
+    #[inline]
+    pub fn insert(&mut self, coord: [u32; 3]) -> LeafPath {
+        let mut path = LeafPath { stack: [0; MAX_DEPTH], index: [0; MAX_DEPTH] };
+        let mut node = Self::ROOT;
+        for level in (0..self.depth).rev() {
+            let pos = child_position(coord, level);
+            path.stack[level] = node;
+            path.index[level] = pos;
+            if level > 0 {
+                let mut child = self.nodes[node as usize][pos as usize];
+                if child == EMPTY {
+                    child = self.nodes.len() as u32;
+                    self.nodes.push([EMPTY; 8]);
+                    self.nodes[node as usize][pos as usize] = child;
+                }
+                node = child;
+            }
+        }
+        path
+    }
+
+    /// The path of an existing leaf's parent chain, or None when a node on the way is absent.
+    #[inline]
+    pub fn find(&self, coord: [u32; 3]) -> Option<LeafPath> {
+        let mut path = LeafPath { stack: [0; MAX_DEPTH], index: [0; MAX_DEPTH] };
+        let mut node = Self::ROOT;
+        for level in (0..self.depth).rev() {
+            let pos = child_position(coord, level);
+            path.stack[level] = node;
+            path.index[level] = pos;
+            if level > 0 {
+                node = self.nodes[node as usize][pos as usize];
+                if node == EMPTY {
+                    return None;
+                }
+            }
+        }
+        Some(path)
+    }
+
+    /// The entry of a leaf in its lowest inner node.
+    #[inline(always)]
+    pub fn entry(&self, (node, pos): (u32, u8)) -> u32 {
+        self.nodes[node as usize][pos as usize]
+    }
+
+    #[inline(always)]
+    pub fn set_entry(&mut self, (node, pos): (u32, u8), value: u32) {
+        self.nodes[node as usize][pos as usize] = value;
+    }
+
+    /// Algorithm 2: the entry of the same-size neighbour leaf in direction `d` (each component
+    /// -1, 0 or +1, not all 0), or None when it lies outside the cube or is absent.
+    #[inline]
+    pub fn adjacent(&self, path: &LeafPath, d: [i32; 3]) -> Option<(u32, u8)> {
+        let pp = 8 * direction_block(d).expect("a direction, not (0, 0, 0)");
+        let nodes = &self.nodes;
+        adjacent_leaf(pp, &path.stack[..self.depth], &path.index[..self.depth], |q, pos| {
+            let c = nodes[q as usize][pos as usize];
+            (c != EMPTY).then_some(c)
+        })
+    }
+
+    /// The slot of the leaf at offset `d` from the leaf at `coord` (whose path is `path`), with
+    /// the leaf-level periodic shift. Algorithm 2 inside the cube; periodic wraps and reaches
+    /// beyond one leaf are looked up from the root.
+    #[inline]
+    pub fn neighbor_slot(
+        &self,
+        binning: &Binning,
+        path: &LeafPath,
+        coord: [u32; 3],
+        d: [i32; 3],
+    ) -> Option<((u32, u8), [i32; 3])> {
+        if let Some(d) = within_cube_step(binning, coord, d) {
+            return self.adjacent(path, d).map(|slot| (slot, [0; 3]));
+        }
+        let (t, shift) = binning.offset_leaf(coord, d)?;
+        self.find(t).map(|p| (p.slot(), shift))
+    }
+
+    /// Visits the leaf entries that are not `EMPTY` in Morton order (children 0..7 depth
+    /// first), letting `f` replace each.
+    pub fn renumber_leaves(&mut self, mut f: impl FnMut(u32) -> u32) {
+        // Explicit stack of (node, level, next child): no recursion.
+        let mut stack = [(0u32, 0usize, 0u8); MAX_DEPTH];
+        let mut top = 0;
+        stack[0] = (Self::ROOT, self.depth - 1, 0);
+        loop {
+            let (node, level, next) = stack[top];
+            if next == 8 {
+                if top == 0 {
+                    break;
+                }
+                top -= 1;
+                continue;
+            }
+            stack[top].2 += 1;
+            let entry = self.nodes[node as usize][next as usize];
+            if entry == EMPTY {
+                continue;
+            }
+            if level == 0 {
+                self.nodes[node as usize][next as usize] = f(entry);
+            } else {
+                top += 1;
+                stack[top] = (entry, level - 1, 0);
+            }
+        }
+    }
+
+    /// Bytes of the node arena.
+    pub fn bytes(&self) -> usize {
+        vec_bytes(&self.nodes)
+    }
+
+    /// Inner nodes in the tree.
+    #[allow(dead_code)]
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+}
+
+/// The octree with points sorted by leaf in Morton order, for the leaf-pair traversal.
+#[derive(Debug, Default)]
+pub(crate) struct OctreeLeaves {
+    tree: Octree,
+    /// Leaf coordinates by leaf number.
+    leaf_coord: Vec<[u32; 3]>,
+    sorted: SortedPoints,
+    /// Leaf number of each point (scratch for the sort).
+    leaf: Vec<u32>,
+    /// First-seen leaf number to Morton leaf number (scratch).
+    renumber: Vec<u32>,
+}
+
+impl OctreeLeaves {
+    pub fn build(&mut self, binning: &Binning) {
+        // Algorithm 1, steps (1)-(3): the cube, then one walk from the root per point creating
+        // the missing nodes; leaves are numbered as first met.
+        self.tree.reset(binning.dims);
+        resize_exact(&mut self.leaf, binning.coords.len(), 0);
+        let mut leaves = 0u32;
+        let mut last: Option<([u32; 3], u32)> = None;
+        for (leaf, &coord) in self.leaf.iter_mut().zip(&binning.coords) {
+            // Consecutive points often share a leaf: skip the walk then.
+            if let Some((c, l)) = last {
+                if c == coord {
+                    *leaf = l;
+                    continue;
+                }
+            }
+            let slot = self.tree.insert(coord).slot();
+            let mut entry = self.tree.entry(slot);
+            if entry == EMPTY {
+                entry = leaves;
+                leaves += 1;
+                self.tree.set_entry(slot, entry);
+            }
+            *leaf = entry;
+            last = Some((coord, entry));
+        }
+        // Number the leaves in Morton order so that neighbours in space sit close in memory.
+        resize_exact(&mut self.renumber, leaves as usize, 0);
+        let mut next = 0u32;
+        let renumber = &mut self.renumber;
+        self.tree.renumber_leaves(|first_seen| {
+            renumber[first_seen as usize] = next;
+            next += 1;
+            next - 1
+        });
+        resize_exact(&mut self.leaf_coord, leaves as usize, [0; 3]);
+        for (leaf, &coord) in self.leaf.iter_mut().zip(&binning.coords) {
+            *leaf = self.renumber[*leaf as usize];
+            self.leaf_coord[*leaf as usize] = coord;
+        }
+        self.sorted.sort(binning, &self.leaf, leaves as usize);
+    }
+
+    /// Tree nodes, leaf starts and leaf coordinates: the part that follows space.
+    pub fn cell_bytes(&self) -> usize {
+        self.tree.bytes() + vec_bytes(&self.sorted.start) + vec_bytes(&self.leaf_coord)
+    }
+
+    pub fn search_bytes(&self) -> usize {
+        self.cell_bytes() + self.sorted.point_bytes() + vec_bytes(&self.leaf) + vec_bytes(&self.renumber)
+    }
+}
+
+impl LeafSet for OctreeLeaves {
+    fn sorted(&self) -> &SortedPoints {
+        &self.sorted
+    }
+
+    #[inline]
+    fn half_neighbors(&self, binning: &Binning, leaf: usize, out: &mut Vec<(u32, [i32; 3])>) {
+        let coord = self.leaf_coord[leaf];
+        let path = self.tree.find(coord).expect("every numbered leaf is in the tree");
+        for &d in &binning.half_stencil {
+            if let Some((slot, shift)) = self.tree.neighbor_slot(binning, &path, coord, d) {
+                let entry = self.tree.entry(slot);
+                if entry != EMPTY {
+                    out.push((entry, shift));
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn depth_is_the_smallest_cube() {
+        let mut t = Octree::default();
+        for (dims, depth) in [([1, 1, 1], 1), ([2, 1, 1], 1), ([3, 1, 1], 2), ([4, 4, 4], 2), ([5, 2, 9], 4)] {
+            t.reset(dims);
+            assert_eq!(t.depth(), depth, "{dims:?}");
+        }
+    }
+
+    #[test]
+    fn leaves_come_out_in_morton_order() {
+        let mut t = Octree::default();
+        t.reset([8, 8, 8]);
+        let coords = [[7, 7, 7], [0, 0, 0], [1, 0, 0], [0, 1, 0], [4, 0, 0], [3, 3, 3]];
+        for (n, &c) in coords.iter().enumerate() {
+            let p = t.insert(c);
+            t.set_entry(p.slot(), n as u32);
+        }
+        let mut seen = Vec::new();
+        t.renumber_leaves(|e| {
+            seen.push(e);
+            e
+        });
+        // Morton order of the coordinates above: (0,0,0) (1,0,0) (0,1,0) (3,3,3) (4,0,0) (7,7,7).
+        assert_eq!(seen, vec![1, 2, 3, 5, 4, 0]);
+        assert!(t.find([2, 2, 2]).map(|p| t.entry(p.slot())) == Some(EMPTY) || t.find([2, 2, 2]).is_none());
+        assert_eq!(t.find([3, 3, 3]).map(|p| t.entry(p.slot())), Some(5));
+    }
+}

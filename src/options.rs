@@ -1,0 +1,80 @@
+//! What a search is asked for.
+
+/// Which search runs. All give the same pairs; they differ in time and memory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Algorithm {
+    /// Picks the one expected fastest (see [`Algorithm::resolve`] for the rule).
+    #[default]
+    Auto,
+    /// The octree linked-list cell list of Ryu (2013): memory follows the points.
+    Octree,
+    /// The dense uniform grid linked-list method, the paper's baseline: memory follows the box.
+    Grid,
+    /// All pairs and images: the test oracle.
+    BruteForce,
+}
+
+/// How the octree and the grid walk their cells.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Traversal {
+    /// Points sorted by leaf, neighbour leaves found once per leaf, each leaf tested against
+    /// itself and its half stencil. The fast form, and the default.
+    #[default]
+    LeafPairs,
+    /// The paper's literal Algorithm 1: points inserted one at a time, chained per leaf through
+    /// `next`, each one searching the 26 adjacent leaves (Algorithm 2) for the points inserted
+    /// before it. Kept to reproduce the paper's tables. Single-threaded.
+    PerParticle,
+}
+
+/// Options of a search. Start from [`Options::new`].
+///
+/// ```
+/// use octocell::{Algorithm, Options};
+/// let options = Options { full: true, algorithm: Algorithm::Octree, ..Options::new(2.5) };
+/// assert!(options.return_shifts && !options.return_distances);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Pairs closer than this are returned.
+    pub cutoff: f64,
+    /// Full list: both (i, j, S) and (j, i, -S). Default false: a half list, one of the two.
+    pub full: bool,
+    /// Inclusive cutoff test r <= cutoff (LAMMPS's list building). Default false: r < cutoff.
+    pub inclusive: bool,
+    /// Which search runs.
+    pub algorithm: Algorithm,
+    /// Return the integer shift S of each pair (default true).
+    pub return_shifts: bool,
+    /// Return |r_ij| (default false).
+    pub return_distances: bool,
+    /// Return r_ij = x_j - x_i + S . box (default false).
+    pub return_vectors: bool,
+    /// Threads: 0 = all cores (rayon's global pool), 1 = the calling thread only.
+    pub n_threads: usize,
+    /// How the octree and the grid walk their cells.
+    pub traversal: Traversal,
+}
+
+impl Options {
+    /// Defaults for a cutoff: half list, strict test, AUTO, shifts only, all cores.
+    ///
+    /// ```
+    /// let o = octocell::Options::new(3.0);
+    /// assert_eq!(o.cutoff, 3.0);
+    /// assert!(!o.full && !o.inclusive);
+    /// ```
+    pub fn new(cutoff: f64) -> Self {
+        Options {
+            cutoff,
+            full: false,
+            inclusive: false,
+            algorithm: Algorithm::Auto,
+            return_shifts: true,
+            return_distances: false,
+            return_vectors: false,
+            n_threads: 0,
+            traversal: Traversal::LeafPairs,
+        }
+    }
+}

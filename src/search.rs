@@ -1,0 +1,355 @@
+//! The reusable search state: validation, the choice of algorithm, threads, memory figures.
+
+use crate::binning::Binning;
+use crate::brute_force::search_all_pairs;
+use crate::error::Error;
+use crate::grid::{grid_cells, Grid, GridChains};
+use crate::kernel::{search_leaves, LeafSet, PairSink};
+use crate::list::{NeighborList, Pair, PairBuffers, VisitorSink, Wanted};
+use crate::memory::vec_bytes;
+use crate::octree::{Octree, OctreeLeaves};
+use crate::options::{Algorithm, Options, Traversal};
+use crate::paper_form::{next_bytes, search_per_particle};
+use crate::simulation_box::SimulationBox;
+use rayon::prelude::*;
+use std::ops::{ControlFlow, Range};
+
+/// AUTO runs the brute force when n^2 times the images it visits is at most this.
+const AUTO_BRUTE_FORCE_WORK: f64 = 4096.0;
+/// AUTO runs the dense grid when it has at most this many cells per point.
+const AUTO_GRID_CELLS_PER_POINT: f64 = 2.0;
+/// Points per parallel chunk of leaves (chunks do not depend on the thread count, so every
+/// thread count gives the same list in the same order).
+const POINTS_PER_CHUNK: usize = 4096;
+
+/// A neighbour search that keeps its buffers between calls, so that a simulation calling it
+/// every step does not reallocate once sizes settle.
+///
+/// ```
+/// use octocell::{NeighborSearch, Options, SimulationBox};
+/// let mut search = NeighborSearch::new();
+/// let simbox = SimulationBox::cubic(10.0);
+/// let mut points = vec![[1.0, 1.0, 1.0], [2.0, 1.0, 1.0], [9.5, 1.0, 1.0]];
+/// for _step in 0..3 {
+///     let list = search.compute(&points, &simbox, &Options::new(2.0)).unwrap();
+///     assert_eq!(list.len(), 3); // 0-1, 1-2 across the face... and 0-2 through it
+///     points[0][1] += 0.01;
+/// }
+/// ```
+#[derive(Debug, Default)]
+pub struct NeighborSearch {
+    binning: Binning,
+    octree: OctreeLeaves,
+    grid: Grid,
+    tree_chains: Octree,
+    grid_chains: GridChains,
+    next: Vec<u32>,
+    chunks: Vec<PairBuffers>,
+    list: NeighborList,
+    pool: Option<(usize, rayon::ThreadPool)>,
+}
+
+impl NeighborSearch {
+    /// An empty search state.
+    ///
+    /// ```
+    /// let search = octocell::NeighborSearch::new();
+    /// assert!(search.list().is_empty());
+    /// ```
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The list of the last successful [`compute`](Self::compute).
+    ///
+    /// ```
+    /// let search = octocell::NeighborSearch::new();
+    /// assert_eq!(search.list().len(), 0);
+    /// ```
+    pub fn list(&self) -> &NeighborList {
+        &self.list
+    }
+
+    /// Gives up the state, keeping the last list.
+    ///
+    /// ```
+    /// let list = octocell::NeighborSearch::new().into_list();
+    /// assert!(list.is_empty());
+    /// ```
+    pub fn into_list(self) -> NeighborList {
+        self.list
+    }
+
+    /// Finds every pair closer than `options.cutoff` (see [`Options`]) and returns the list.
+    ///
+    /// # Errors
+    /// Non-finite coordinates, an invalid cutoff, a singular periodic box, too many points, a
+    /// dense grid over its cell limit: each a specific [`Error`]. On error the previous list is
+    /// left as it was.
+    ///
+    /// ```
+    /// use octocell::{Error, NeighborSearch, Options, SimulationBox};
+    /// let mut search = NeighborSearch::new();
+    /// let open = SimulationBox::open();
+    /// assert_eq!(search.compute(&[[0.0; 3], [0.5; 3]], &open, &Options::new(1.0)).unwrap().len(), 1);
+    /// let err = search.compute(&[[f64::NAN; 3]], &open, &Options::new(1.0)).unwrap_err();
+    /// assert!(matches!(err, Error::NonFinitePosition { index: 0, .. }));
+    /// assert_eq!(search.list().len(), 1); // untouched
+    /// ```
+    pub fn compute(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+    ) -> Result<&NeighborList, Error> {
+        let (algorithm, cells) = self.prepare(points, simbox, options)?;
+        // Nothing can fail from here on: the list is overwritten.
+        let wanted = Wanted::of(options);
+        self.list.buffers.reset(wanted);
+        let threads = match options.n_threads {
+            0 => rayon::current_num_threads(),
+            n => n,
+        };
+        let mut chunk_bytes = 0;
+        match (algorithm, options.traversal) {
+            (Algorithm::Octree, Traversal::LeafPairs) => {
+                self.octree.build(&self.binning);
+                chunk_bytes = self.leaf_pairs_into_list(Set::Octree, threads, wanted);
+            }
+            (Algorithm::Grid, Traversal::LeafPairs) => {
+                self.grid.build(&self.binning, cells);
+                chunk_bytes = self.leaf_pairs_into_list(Set::Grid, threads, wanted);
+            }
+            _ => {
+                let mut out = std::mem::take(&mut self.list.buffers);
+                let _ = self.run_sequential(algorithm, options.traversal, cells, &mut out);
+                self.list.buffers = out;
+            }
+        }
+        let (cell_bytes, structure_bytes) = self.structure_bytes(algorithm, options.traversal);
+        self.list.cell_bytes = cell_bytes;
+        self.list.search_bytes = self.binning.bytes() + structure_bytes + chunk_bytes;
+        self.list.algorithm = algorithm;
+        Ok(&self.list)
+    }
+
+    /// Calls `visit` for every pair closer than the cutoff without storing any list (the
+    /// paper's future work: apply each neighbour's contribution when it is found). A full list
+    /// visits both orientations. Runs on the calling thread; `visit` may stop the search by
+    /// returning `ControlFlow::Break`. The `return_*` options are ignored: a [`Pair`] carries
+    /// its shift, vector and squared distance.
+    ///
+    /// # Errors
+    /// As [`compute`](Self::compute); on error `visit` is never called.
+    ///
+    /// ```
+    /// use octocell::{NeighborSearch, Options, SimulationBox};
+    /// use std::ops::ControlFlow;
+    /// let points = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    /// let mut energy = 0.0;
+    /// NeighborSearch::new()
+    ///     .for_each_pair(&points, &SimulationBox::open(), &Options::new(1.2), |p| {
+    ///         energy += 1.0 / p.distance2;
+    ///         ControlFlow::Continue(())
+    ///     })
+    ///     .unwrap();
+    /// assert_eq!(energy, 2.0);
+    /// ```
+    pub fn for_each_pair<F>(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+        visit: F,
+    ) -> Result<ControlFlow<()>, Error>
+    where
+        F: FnMut(Pair) -> ControlFlow<()>,
+    {
+        let (algorithm, cells) = self.prepare(points, simbox, options)?;
+        let mut sink = VisitorSink { full: options.full, visit };
+        match (algorithm, options.traversal) {
+            (Algorithm::Octree, Traversal::LeafPairs) => {
+                self.octree.build(&self.binning);
+                Ok(search_leaves(&self.binning, &self.octree, 0..self.octree.leaves(), &mut sink))
+            }
+            (Algorithm::Grid, Traversal::LeafPairs) => {
+                self.grid.build(&self.binning, cells);
+                Ok(search_leaves(&self.binning, &self.grid, 0..self.grid.leaves(), &mut sink))
+            }
+            _ => Ok(self.run_sequential(algorithm, options.traversal, cells, &mut sink)),
+        }
+    }
+
+    /// Validates and bins the input, and resolves AUTO. Returns the algorithm and, for the
+    /// grid, its cell count.
+    fn prepare(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+    ) -> Result<(Algorithm, usize), Error> {
+        self.binning.prepare(points, simbox, options.cutoff, options.inclusive)?;
+        let algorithm = match options.algorithm {
+            Algorithm::Auto => auto_choice(&self.binning),
+            a => a,
+        };
+        let cells = match algorithm {
+            Algorithm::Grid => grid_cells(&self.binning)?,
+            _ => 0,
+        };
+        Ok((algorithm, cells))
+    }
+
+    fn run_sequential<S: PairSink>(
+        &mut self,
+        algorithm: Algorithm,
+        traversal: Traversal,
+        cells: usize,
+        sink: &mut S,
+    ) -> ControlFlow<()> {
+        let b = &self.binning;
+        match (algorithm, traversal) {
+            (Algorithm::BruteForce, _) | (Algorithm::Auto, _) => search_all_pairs(b, sink),
+            (Algorithm::Octree, Traversal::PerParticle) => {
+                self.tree_chains.reset(b.dims);
+                search_per_particle(b, &mut self.tree_chains, &mut self.next, sink)
+            }
+            (Algorithm::Grid, Traversal::PerParticle) => {
+                self.grid_chains.reset(b, cells);
+                search_per_particle(b, &mut self.grid_chains, &mut self.next, sink)
+            }
+            (Algorithm::Octree, Traversal::LeafPairs) => {
+                self.octree.build(b);
+                search_leaves(b, &self.octree, 0..self.octree.leaves(), sink)
+            }
+            (Algorithm::Grid, Traversal::LeafPairs) => {
+                self.grid.build(b, cells);
+                search_leaves(b, &self.grid, 0..self.grid.leaves(), sink)
+            }
+        }
+    }
+
+    /// Runs the leaf-pair search of a built set into the list, over chunks of leaves in
+    /// parallel when more than one thread is allowed. Returns the bytes of the chunk buffers.
+    fn leaf_pairs_into_list(&mut self, set: Set, threads: usize, wanted: Wanted) -> usize {
+        let set: &dyn LeafSetDyn = match set {
+            Set::Octree => &self.octree,
+            Set::Grid => &self.grid,
+        };
+        let ranges = chunk_ranges(set.sorted_start(), self.binning.wrapped.len());
+        let binning = &self.binning;
+        let out = &mut self.list.buffers;
+        if threads == 1 || ranges.len() == 1 {
+            set.search_into(binning, 0..set.leaf_count(), out);
+            return 0;
+        }
+        if self.chunks.len() < ranges.len() {
+            self.chunks.resize_with(ranges.len(), PairBuffers::default);
+        }
+        let chunks = &mut self.chunks[..ranges.len()];
+        let mut work = || {
+            chunks.par_iter_mut().zip(ranges.par_iter()).for_each(|(buffer, range)| {
+                buffer.reset(wanted);
+                set.search_into(binning, range.clone(), buffer);
+            })
+        };
+        if threads == rayon::current_num_threads() {
+            work();
+        } else {
+            if self.pool.as_ref().map(|(n, _)| *n) != Some(threads) {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a thread pool");
+                self.pool = Some((threads, pool));
+            }
+            self.pool.as_ref().expect("just built").1.install(work);
+        }
+        out.reserve_exact(chunks.iter().map(|c| c.pairs.len()).sum());
+        for c in chunks.iter() {
+            out.append(c);
+        }
+        self.chunks.iter().map(PairBuffers::bytes).sum::<usize>() + vec_bytes(&self.chunks)
+    }
+
+    /// (cell_bytes, bytes of the structure and its per-point arrays) of the search that ran.
+    fn structure_bytes(&self, algorithm: Algorithm, traversal: Traversal) -> (usize, usize) {
+        match (algorithm, traversal) {
+            (Algorithm::Octree, Traversal::LeafPairs) => (self.octree.cell_bytes(), self.octree.search_bytes()),
+            (Algorithm::Grid, Traversal::LeafPairs) => (self.grid.cell_bytes(), self.grid.search_bytes()),
+            (Algorithm::Octree, Traversal::PerParticle) => {
+                let cells = self.tree_chains.bytes();
+                (cells, cells + next_bytes(&self.next))
+            }
+            (Algorithm::Grid, Traversal::PerParticle) => {
+                let cells = self.grid_chains.bytes();
+                (cells, cells + next_bytes(&self.next))
+            }
+            _ => (0, 0),
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Set {
+    Octree,
+    Grid,
+}
+
+/// The leaf-pair search over either set, callable through one reference from every thread.
+trait LeafSetDyn: Sync {
+    fn sorted_start(&self) -> &[u32];
+    fn leaf_count(&self) -> usize;
+    fn search_into(&self, binning: &Binning, leaves: Range<usize>, out: &mut PairBuffers);
+}
+
+impl<L: LeafSet> LeafSetDyn for L {
+    fn sorted_start(&self) -> &[u32] {
+        &self.sorted().start
+    }
+    fn leaf_count(&self) -> usize {
+        self.leaves()
+    }
+    fn search_into(&self, binning: &Binning, leaves: Range<usize>, out: &mut PairBuffers) {
+        let _ = search_leaves(binning, self, leaves, out);
+    }
+}
+
+/// Contiguous leaf ranges of about `POINTS_PER_CHUNK` points each.
+fn chunk_ranges(start: &[u32], points: usize) -> Vec<Range<usize>> {
+    let leaves = start.len() - 1;
+    let chunks = (points / POINTS_PER_CHUNK).clamp(1, 1024);
+    let mut ranges = Vec::with_capacity(chunks);
+    let mut begin = 0;
+    for c in 1..=chunks {
+        let target = (points * c / chunks) as u32;
+        let end = if c == chunks { leaves } else { begin + start[begin..leaves].partition_point(|&s| s < target) };
+        if end > begin {
+            ranges.push(begin..end);
+            begin = end;
+        }
+    }
+    if ranges.is_empty() {
+        ranges.push(0..leaves);
+    }
+    ranges
+}
+
+/// AUTO's rule, in order:
+/// 1. BRUTE_FORCE when n^2 times the periodic images it visits is at most 4096 (a handful of
+///    points: building cells costs more than testing every pair);
+/// 2. GRID when the dense grid has at most 2 cells per point (a dense system: the grid's flat
+///    indexing is the cheapest neighbour finding and its memory is no larger than the points');
+/// 3. OCTREE otherwise (sparse, clustered or huge boxes: memory follows the points).
+fn auto_choice(binning: &Binning) -> Algorithm {
+    let n = binning.wrapped.len() as f64;
+    let frame = binning.frame();
+    let images: f64 =
+        (0..3).map(|k| if frame.periodic[k] { 2.0 * binning.reach[k] as f64 + 3.0 } else { 1.0 }).product();
+    if n * n * images <= AUTO_BRUTE_FORCE_WORK {
+        return Algorithm::BruteForce;
+    }
+    let cells: f64 = binning.dims.iter().map(|&d| d as f64).product();
+    if cells <= AUTO_GRID_CELLS_PER_POINT * n {
+        Algorithm::Grid
+    } else {
+        Algorithm::Octree
+    }
+}

@@ -1,0 +1,156 @@
+//! Property tests: on random systems (open, orthorhombic, triclinic, every mixed periodicity,
+//! cutoffs above half the box, clusters, points outside the box) every algorithm and traversal
+//! returns exactly the pairs of the brute force, which itself matches an independent oracle.
+
+mod common;
+
+use common::*;
+use octocell::{neighbor_list, Algorithm, NeighborSearch, Options, SimulationBox, Traversal};
+use proptest::prelude::*;
+
+#[derive(Debug, Clone)]
+struct System {
+    points: Vec<[f64; 3]>,
+    simbox: SimulationBox,
+    cutoff: f64,
+    inclusive: bool,
+}
+
+fn system() -> impl Strategy<Value = System> {
+    let shape = prop_oneof![
+        Just(0u8), // orthorhombic
+        Just(1u8), // triclinic
+        Just(2u8), // rotated triclinic (no zero entries)
+    ];
+    (
+        shape,
+        prop::array::uniform3(2.0f64..8.0),
+        prop::array::uniform3(-0.6f64..0.6),
+        prop::array::uniform3(any::<bool>()),
+        0usize..48,
+        any::<bool>(), // clustered
+        0.05f64..1.3,  // cutoff relative to the smallest edge
+        any::<bool>(),
+        any::<u64>(),
+    )
+        .prop_map(|(shape, lengths, tilt, periodic, n, clustered, rel_cutoff, inclusive, seed)| {
+            let mut rows = [[lengths[0], 0.0, 0.0], [0.0, lengths[1], 0.0], [0.0, 0.0, lengths[2]]];
+            if shape >= 1 {
+                rows[1][0] = tilt[0] * lengths[0];
+                rows[2][0] = tilt[1] * lengths[0];
+                rows[2][1] = tilt[2] * lengths[1];
+            }
+            if shape == 2 {
+                // Rotate the whole cell about a skew axis.
+                let (c, s) = (0.8f64, 0.6f64);
+                for r in rows.iter_mut() {
+                    let (x, y, z) = (r[0], r[1], r[2]);
+                    *r = [c * x - s * y, s * c * x + c * c * y - s * z, s * s * x + s * c * y + c * z];
+                }
+            }
+            let mut rng = Lcg(seed | 1);
+            let mut points = Vec::with_capacity(n);
+            let centre = [rng.next(), rng.next(), rng.next()];
+            for _ in 0..n {
+                // Fractional coordinates from -0.5 to 1.5: outside the box too.
+                let f = if clustered {
+                    [centre[0] + 0.1 * rng.next(), centre[1] + 0.1 * rng.next(), centre[2] + 0.1 * rng.next()]
+                } else {
+                    [2.0 * rng.next() - 0.5, 2.0 * rng.next() - 0.5, 2.0 * rng.next() - 0.5]
+                };
+                let mut x = [0.0; 3];
+                for k in 0..3 {
+                    for c in 0..3 {
+                        x[c] += f[k] * rows[k][c];
+                    }
+                }
+                points.push(x);
+            }
+            if n > 3 {
+                points[1] = points[0]; // coincident points: the r = 0 pair
+            }
+            let smallest = lengths.iter().cloned().fold(f64::MAX, f64::min);
+            let cutoff = rel_cutoff * smallest;
+            System { points, simbox: SimulationBox::new(rows, periodic), cutoff, inclusive }
+        })
+}
+
+/// A tiny deterministic generator so that strategies stay reproducible and cheap.
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+const ALGORITHMS: [(Algorithm, Traversal); 5] = [
+    (Algorithm::Octree, Traversal::LeafPairs),
+    (Algorithm::Octree, Traversal::PerParticle),
+    (Algorithm::Grid, Traversal::LeafPairs),
+    (Algorithm::Grid, Traversal::PerParticle),
+    (Algorithm::Auto, Traversal::LeafPairs),
+];
+
+fn options(sys: &System, algorithm: Algorithm, traversal: Traversal, full: bool) -> Options {
+    Options {
+        full,
+        inclusive: sys.inclusive,
+        algorithm,
+        traversal,
+        return_distances: true,
+        return_vectors: true,
+        ..Options::new(sys.cutoff)
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn brute_force_matches_the_independent_oracle(sys in system()) {
+        let o = options(&sys, Algorithm::BruteForce, Traversal::LeafPairs, false);
+        let list = neighbor_list(&sys.points, &sys.simbox, &o).unwrap();
+        prop_assert_eq!(keys(&list), naive_pairs(&sys.points, &sys.simbox, sys.cutoff, sys.inclusive));
+        check_columns(&list, &sys.points, &sys.simbox, sys.cutoff, sys.inclusive, 1e-12);
+    }
+
+    #[test]
+    fn every_algorithm_matches_brute_force(sys in system()) {
+        let brute = neighbor_list(&sys.points, &sys.simbox, &options(&sys, Algorithm::BruteForce, Traversal::LeafPairs, false)).unwrap();
+        let want = keys(&brute);
+        let brute_full = neighbor_list(&sys.points, &sys.simbox, &options(&sys, Algorithm::BruteForce, Traversal::LeafPairs, true)).unwrap();
+        let want_full = oriented(&brute_full);
+        prop_assert_eq!(want_full.len(), 2 * want.len());
+        let mut search = NeighborSearch::new();
+        for (algorithm, traversal) in ALGORITHMS {
+            for n_threads in [1, 2] {
+                let mut o = options(&sys, algorithm, traversal, false);
+                o.n_threads = n_threads;
+                let list = search.compute(&sys.points, &sys.simbox, &o).unwrap();
+                prop_assert_eq!(keys(list), want.clone(), "{:?} {:?} {} threads", algorithm, traversal, n_threads);
+                check_columns(list, &sys.points, &sys.simbox, sys.cutoff, sys.inclusive, 1e-12);
+                o.full = true;
+                let list = search.compute(&sys.points, &sys.simbox, &o).unwrap();
+                prop_assert_eq!(oriented(list), want_full.clone(), "full {:?} {:?}", algorithm, traversal);
+            }
+        }
+    }
+
+    #[test]
+    fn distances_are_identical_across_algorithms(sys in system()) {
+        // The same pair gets the same bits from every algorithm.
+        let mut by_pair = std::collections::BTreeMap::new();
+        let brute = neighbor_list(&sys.points, &sys.simbox, &options(&sys, Algorithm::BruteForce, Traversal::LeafPairs, false)).unwrap();
+        for (n, p) in brute.pairs().iter().enumerate() {
+            by_pair.insert(canonical(p[0], p[1], brute.shifts().unwrap()[n]), brute.distances().unwrap()[n].to_bits());
+        }
+        for (algorithm, traversal) in ALGORITHMS {
+            let list = neighbor_list(&sys.points, &sys.simbox, &options(&sys, algorithm, traversal, false)).unwrap();
+            for (n, p) in list.pairs().iter().enumerate() {
+                let key = canonical(p[0], p[1], list.shifts().unwrap()[n]);
+                prop_assert_eq!(by_pair.get(&key).copied(), Some(list.distances().unwrap()[n].to_bits()));
+            }
+        }
+    }
+}
