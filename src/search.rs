@@ -32,7 +32,7 @@ const POINTS_PER_CHUNK: usize = 4096;
 /// let mut points = vec![[1.0, 1.0, 1.0], [2.0, 1.0, 1.0], [9.5, 1.0, 1.0]];
 /// for _step in 0..3 {
 ///     let list = search.compute(&points, &simbox, &Options::new(2.0)).unwrap();
-///     assert_eq!(list.len(), 3); // 0-1, 1-2 across the face... and 0-2 through it
+///     assert_eq!(list.len(), 2); // 0-1, and 0-2 through the periodic face
 ///     points[0][1] += 0.01;
 /// }
 /// ```
