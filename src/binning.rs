@@ -197,10 +197,6 @@ impl Binning {
         vec_bytes(&self.wrapped) + vec_bytes(&self.image) + vec_bytes(&self.coords) + vec_bytes(&self.half_stencil)
     }
 
-    pub fn half_stencil_len(&self) -> usize {
-        self.half_stencil.len()
-    }
-
     /// Every offset within reach but (0, 0, 0), as the paper's per-point search visits them.
     pub fn full_stencil(&self) -> impl Iterator<Item = [i32; 3]> + '_ {
         self.half_stencil.iter().flat_map(|&d| [[-d[0], -d[1], -d[2]], d])

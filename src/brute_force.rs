@@ -11,9 +11,10 @@ pub(crate) fn search_all_pairs<S: PairSink>(binning: &Binning, sink: &mut S) -> 
     let mut range = [0i32; 3];
     for k in 0..3 {
         if frame.periodic[k] {
-            // Wrapped points differ by less than one period (plus rounding) per axis.
+            // Wrapped fractional coordinates differ by at most 1 (plus rounding) per axis, so
+            // |S_k| <= cutoff / h_k + 1.
             let cutoff = binning.cutoff2.sqrt();
-            range[k] = (cutoff / frame.face_distance[k]).ceil() as i32 + 1;
+            range[k] = (cutoff / frame.face_distance[k] + 1.0 + 1e-6).floor() as i32;
         }
     }
     let n = binning.wrapped.len();

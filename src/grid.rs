@@ -6,6 +6,7 @@ use crate::error::Error;
 use crate::kernel::{resize_exact, LeafSet, SortedPoints};
 use crate::memory::vec_bytes;
 use crate::paper_form::ChainIndex;
+use std::ops::ControlFlow;
 
 /// Most cells the dense grid may allocate (1 GiB of `u32` cell heads).
 pub const GRID_CELL_LIMIT: usize = 1 << 28;
@@ -65,13 +66,22 @@ impl LeafSet for Grid {
     }
 
     #[inline]
-    fn half_neighbors(&self, binning: &Binning, leaf: usize, out: &mut Vec<(u32, [i32; 3])>) {
+    fn for_each_half_neighbor(
+        &self,
+        binning: &Binning,
+        leaf: usize,
+        mut f: impl FnMut(u32, [i32; 3]) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
         let c = coordinates(self.dims, leaf);
         for &d in &binning.half_stencil {
             if let Some((t, shift)) = binning.offset_leaf(c, d) {
-                out.push((linear(self.dims, t) as u32, shift));
+                let cell = linear(self.dims, t);
+                if self.sorted.start[cell] != self.sorted.start[cell + 1] {
+                    f(cell as u32, shift)?;
+                }
             }
         }
+        ControlFlow::Continue(())
     }
 }
 

@@ -101,8 +101,13 @@ pub(crate) trait LeafSet: Sync {
     fn leaves(&self) -> usize {
         self.sorted().start.len() - 1
     }
-    /// Appends the half-stencil neighbours of leaf `leaf` as (leaf, leaf-level shift).
-    fn half_neighbors(&self, binning: &Binning, leaf: usize, out: &mut Vec<(u32, [i32; 3])>);
+    /// Calls `f` with each half-stencil neighbour of leaf `leaf` as (leaf, leaf-level shift).
+    fn for_each_half_neighbor(
+        &self,
+        binning: &Binning,
+        leaf: usize,
+        f: impl FnMut(u32, [i32; 3]) -> ControlFlow<()>,
+    ) -> ControlFlow<()>;
 }
 
 /// Tests the leaves in `leaves` against themselves and their half-stencil neighbours.
@@ -114,7 +119,6 @@ pub(crate) fn search_leaves<L: LeafSet + ?Sized, S: PairSink>(
 ) -> ControlFlow<()> {
     let sorted = set.sorted();
     let frame = binning.frame();
-    let mut neighbors = Vec::with_capacity(binning.half_stencil_len());
     for a in leaves {
         let ra = sorted.range(a);
         if ra.is_empty() {
@@ -128,13 +132,8 @@ pub(crate) fn search_leaves<L: LeafSet + ?Sized, S: PairSink>(
                 test(binning, sorted, si, sj, [0; 3], r, sink)?;
             }
         }
-        neighbors.clear();
-        set.half_neighbors(binning, a, &mut neighbors);
-        for &(b, shift) in &neighbors {
+        set.for_each_half_neighbor(binning, a, |b, shift| {
             let rb = sorted.range(b as usize);
-            if rb.is_empty() {
-                continue;
-            }
             let v = frame.shift_vector(shift);
             // A leaf may be its own periodic image: then i = j is a pair too.
             for si in ra.clone() {
@@ -144,7 +143,8 @@ pub(crate) fn search_leaves<L: LeafSet + ?Sized, S: PairSink>(
                     test(binning, sorted, si, sj, shift, r, sink)?;
                 }
             }
-        }
+            ControlFlow::Continue(())
+        })?;
     }
     ControlFlow::Continue(())
 }

@@ -279,6 +279,17 @@ impl NeighborList {
         self.search_bytes
     }
 
+    /// Bytes held by the output arrays themselves (pairs and requested columns).
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0]], &SimulationBox::open(), &Options::new(1.0)).unwrap();
+    /// assert!(list.output_bytes() >= 8 + 12);
+    /// ```
+    pub fn output_bytes(&self) -> usize {
+        self.buffers.bytes()
+    }
+
     /// The algorithm that ran (what AUTO resolved to).
     ///
     /// ```

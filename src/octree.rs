@@ -10,6 +10,7 @@ use crate::binning::Binning;
 use crate::kernel::{resize_exact, LeafSet, SortedPoints};
 use crate::memory::vec_bytes;
 use crate::paper_form::within_cube_step;
+use std::ops::ControlFlow;
 
 /// An absent child node or an empty leaf.
 pub(crate) const EMPTY: u32 = u32::MAX;
@@ -258,17 +259,23 @@ impl LeafSet for OctreeLeaves {
     }
 
     #[inline]
-    fn half_neighbors(&self, binning: &Binning, leaf: usize, out: &mut Vec<(u32, [i32; 3])>) {
+    fn for_each_half_neighbor(
+        &self,
+        binning: &Binning,
+        leaf: usize,
+        mut f: impl FnMut(u32, [i32; 3]) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
         let coord = self.leaf_coord[leaf];
         let path = self.tree.find(coord).expect("every numbered leaf is in the tree");
         for &d in &binning.half_stencil {
             if let Some((slot, shift)) = self.tree.neighbor_slot(binning, &path, coord, d) {
                 let entry = self.tree.entry(slot);
                 if entry != EMPTY {
-                    out.push((entry, shift));
+                    f(entry, shift)?;
                 }
             }
         }
+        ControlFlow::Continue(())
     }
 }
 

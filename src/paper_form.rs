@@ -84,7 +84,6 @@ pub(crate) fn search_per_particle<C: ChainIndex, S: PairSink>(
     let n = binning.wrapped.len();
     resize_exact(next, n, EMPTY);
     let frame = binning.frame();
-    let stencil: Vec<[i32; 3]> = binning.full_stencil().collect();
     for i in 0..n {
         let coord = binning.coords[i];
         let (location, slot) = cells.insert(coord);
@@ -97,7 +96,7 @@ pub(crate) fn search_per_particle<C: ChainIndex, S: PairSink>(
             visit(binning, i, j as usize, [0; 3], pair_vector(xi, binning.wrapped[j as usize], [0.0; 3]), sink)?;
             j = next[j as usize];
         }
-        for &d in &stencil {
+        for d in binning.full_stencil() {
             let Some((slot, shift)) = cells.neighbor(binning, &location, coord, d) else {
                 continue;
             };

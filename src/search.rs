@@ -236,13 +236,14 @@ impl NeighborSearch {
             Set::Octree => &self.octree,
             Set::Grid => &self.grid,
         };
-        let ranges = chunk_ranges(set.sorted_start(), self.binning.wrapped.len());
         let binning = &self.binning;
         let out = &mut self.list.buffers;
-        if threads == 1 || ranges.len() == 1 {
+        let points = binning.wrapped.len();
+        if threads == 1 || points < 2 * POINTS_PER_CHUNK {
             set.search_into(binning, 0..set.leaf_count(), out);
             return 0;
         }
+        let ranges = chunk_ranges(set.sorted_start(), points);
         if self.chunks.len() < ranges.len() {
             self.chunks.resize_with(ranges.len(), PairBuffers::default);
         }

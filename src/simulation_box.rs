@@ -174,10 +174,17 @@ fn scaled(v: [f64; 3], s: f64) -> [f64; 3] {
 /// Replaces the rows of open axes by unit vectors orthogonal to the periodic rows (and to each
 /// other), giving a basis in which open coordinates are distances.
 fn complete_basis(rows: &[[f64; 3]; 3], periodic: [bool; 3], lengths: [f64; 3]) -> [[f64; 3]; 3] {
-    let periodic_axes: Vec<usize> = (0..3).filter(|&k| periodic[k]).collect();
-    let open_axes: Vec<usize> = (0..3).filter(|&k| !periodic[k]).collect();
+    // Axes listed periodic first, then open, without allocating.
+    let mut axes = [0usize; 3];
+    let mut filled = 0;
+    for k in (0..3).filter(|&k| periodic[k]).chain((0..3).filter(|&k| !periodic[k])) {
+        axes[filled] = k;
+        filled += 1;
+    }
+    let n_periodic = periodic.iter().filter(|&&p| p).count();
+    let (periodic_axes, open_axes) = axes.split_at(n_periodic);
     let mut basis = *rows;
-    match periodic_axes.len() {
+    match n_periodic {
         0 => basis = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         1 => {
             let a = scaled(rows[periodic_axes[0]], 1.0 / lengths[periodic_axes[0]]);

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Every test of the project, from a fresh machine: installs what is missing, then formatting,
+# lints, header drift, Rust tests (unit, property, memory, doc), docs, C tests under
+# AddressSanitizer and valgrind, and the command-line tool on the shipped default system.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+export PATH="$HOME/.cargo/bin:$PATH"
+
+step() { printf '\n== %s\n' "$*"; }
+
+step "format"
+cargo fmt --all -- --check
+
+step "header drift: include/octocell.h against cbindgen"
+generated=$(mktemp)
+cbindgen --quiet --config c_api/cbindgen.toml --crate octocell-c --output "$generated" c_api
+diff -u include/octocell.h "$generated"
+rm -f "$generated"
+
+step "clippy"
+cargo clippy --release --workspace --all-targets -- -D warnings
+
+step "Rust tests"
+cargo test --release --workspace
+
+step "docs"
+RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
+
+step "C tests"
+tests/c/run.sh
+
+step "command-line tool on the default system"
+cargo run --release --quiet -p octocell-cli -- --repeat 1

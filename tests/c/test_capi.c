@@ -1,0 +1,287 @@
+/* Tests of the C ABI against a brute force written here in C (it shares no code with the
+ * library), plus every error path: a failed call must leave an earlier list untouched. */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "octocell.h"
+
+static int failures = 0;
+static int checks = 0;
+
+#define CHECK(cond)                                                        \
+    do {                                                                   \
+        checks++;                                                          \
+        if (!(cond)) {                                                     \
+            failures++;                                                    \
+            fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond); \
+        }                                                                  \
+    } while (0)
+
+typedef struct {
+    uint32_t i, j;
+    int32_t s[3];
+} pair_key;
+
+static int key_cmp(const void *pa, const void *pb) {
+    const pair_key *a = pa, *b = pb;
+    if (a->i != b->i) return a->i < b->i ? -1 : 1;
+    if (a->j != b->j) return a->j < b->j ? -1 : 1;
+    for (int k = 0; k < 3; k++)
+        if (a->s[k] != b->s[k]) return a->s[k] < b->s[k] ? -1 : 1;
+    return 0;
+}
+
+/* (i, j, S) or (j, i, -S), whichever is smaller. */
+static pair_key canonical(uint32_t i, uint32_t j, const int32_t *s) {
+    pair_key a = {i, j, {s[0], s[1], s[2]}};
+    pair_key b = {j, i, {-s[0], -s[1], -s[2]}};
+    return key_cmp(&a, &b) <= 0 ? a : b;
+}
+
+static double lcg(unsigned *state) {
+    *state = *state * 1103515245u + 12345u;
+    return (double)(*state >> 8 & 0xffffff) / 16777216.0;
+}
+
+/* All pairs and images of an orthorhombic box periodic along `periodic`, inputs not wrapped. */
+static size_t brute_force(const double *x, size_t n, const double *lengths, const bool *periodic, double cutoff,
+                          bool inclusive, pair_key *out, size_t capacity) {
+    size_t count = 0;
+    int range[3];
+    for (int k = 0; k < 3; k++) range[k] = periodic[k] ? (int)ceil(cutoff / lengths[k]) + 3 : 0;
+    for (int sx = -range[0]; sx <= range[0]; sx++)
+        for (int sy = -range[1]; sy <= range[1]; sy++)
+            for (int sz = -range[2]; sz <= range[2]; sz++) {
+                int32_t s[3] = {sx, sy, sz};
+                for (size_t i = 0; i < n; i++)
+                    for (size_t j = i; j < n; j++) {
+                        if (i == j && !(sx > 0 || (sx == 0 && (sy > 0 || (sy == 0 && sz > 0))))) continue;
+                        double d2 = 0;
+                        for (int c = 0; c < 3; c++) {
+                            double r = x[3 * j + c] - x[3 * i + c] + s[c] * lengths[c];
+                            d2 += r * r;
+                        }
+                        if (d2 < cutoff * cutoff || (inclusive && d2 <= cutoff * cutoff)) {
+                            if (count < capacity) out[count] = canonical((uint32_t)i, (uint32_t)j, s);
+                            count++;
+                        }
+                    }
+            }
+    return count;
+}
+
+static void test_against_brute_force(void) {
+    enum { N = 300, CAP = 200000 };
+    double x[3 * N];
+    const double lengths[3] = {7.0, 5.5, 9.0};
+    const double box[9] = {7.0, 0, 0, 0, 5.5, 0, 0, 0, 9.0};
+    pair_key *want = malloc(CAP * sizeof *want);
+    pair_key *got = malloc(2 * CAP * sizeof *got);
+    unsigned seed = 7u;
+    for (size_t n = 0; n < N; n++)
+        for (int c = 0; c < 3; c++) x[3 * n + c] = (lcg(&seed) * 1.6 - 0.3) * lengths[c]; /* some outside */
+    const octocell_algorithm algorithms[4] = {OCTOCELL_AUTO, OCTOCELL_OCTREE, OCTOCELL_GRID, OCTOCELL_BRUTE_FORCE};
+    for (int mask = 0; mask < 8; mask++) {
+        bool periodic[3] = {mask & 1, (mask >> 1) & 1, (mask >> 2) & 1};
+        const double cutoffs[2] = {1.3, 3.1}; /* 3.1 is above half of 5.5 */
+        for (int c = 0; c < 2; c++) {
+            size_t n_want = brute_force(x, N, lengths, periodic, cutoffs[c], false, want, CAP);
+            CHECK(n_want < CAP);
+            qsort(want, n_want, sizeof *want, key_cmp);
+            for (int a = 0; a < 4; a++)
+                for (int traversal = 0; traversal < 2; traversal++)
+                    for (int full = 0; full < 2; full++) {
+                        octocell_options o = octocell_options_default(cutoffs[c]);
+                        o.algorithm = algorithms[a];
+                        o.traversal = (octocell_traversal)traversal;
+                        o.full = full;
+                        o.return_vectors = true;
+                        o.return_distances = true;
+                        octocell_neighbor_list list = {0};
+                        octocell_status status = octocell_neighbors(x, N, box, periodic, &o, &list);
+                        CHECK(status == OCTOCELL_OK);
+                        if (status != OCTOCELL_OK) {
+                            fprintf(stderr, "%s\n", octocell_last_error());
+                            continue;
+                        }
+                        CHECK(list.length == (full ? 2 : 1) * n_want);
+                        size_t m = 0;
+                        for (size_t p = 0; p < list.length && p < 2 * CAP; p++) {
+                            uint32_t i = list.pairs[2 * p], j = list.pairs[2 * p + 1];
+                            const int32_t *s = &list.shifts[3 * p];
+                            double d2 = 0;
+                            for (int k = 0; k < 3; k++) {
+                                double r = x[3 * j + k] - x[3 * i + k] + s[k] * lengths[k];
+                                CHECK(fabs(list.vectors[3 * p + k] - r) <= 1e-12 * 20);
+                                d2 += r * r;
+                            }
+                            CHECK(fabs(list.distances[p] - sqrt(d2)) <= 1e-12 * 20);
+                            /* keep one orientation of a full list */
+                            pair_key k = canonical(i, j, s);
+                            if (!full || (k.i == i && k.j == j && k.s[0] == s[0] && k.s[1] == s[1] && k.s[2] == s[2]))
+                                got[m++] = k;
+                        }
+                        CHECK(m == n_want);
+                        qsort(got, m, sizeof *got, key_cmp);
+                        CHECK(m == n_want && memcmp(got, want, m * sizeof *got) == 0);
+                        octocell_neighbor_list_free(&list);
+                    }
+        }
+    }
+    free(want);
+    free(got);
+}
+
+static void test_errors_leave_the_list_untouched(void) {
+    double x[6] = {0, 0, 0, 1, 0, 0};
+    const double box[9] = {10, 0, 0, 0, 10, 0, 0, 0, 10};
+    const bool periodic[3] = {true, true, true};
+    octocell_options o = octocell_options_default(1.5);
+    octocell_neighbor_list list = {0};
+    CHECK(octocell_neighbors(x, 2, box, periodic, &o, &list) == OCTOCELL_OK);
+    CHECK(list.length == 1);
+    const uint32_t *pairs = list.pairs;
+    void *opaque = list.opaque;
+
+#define EXPECT_FAILURE(call, status_wanted, word)                              \
+    do {                                                                       \
+        CHECK((call) == (status_wanted));                                      \
+        CHECK(strstr(octocell_last_error(), (word)) != NULL);                  \
+        CHECK(list.length == 1 && list.pairs == pairs && list.opaque == opaque); \
+        CHECK(list.pairs[0] + list.pairs[1] == 1);                             \
+    } while (0)
+
+    double bad[6] = {0, 0, 0, NAN, 0, 0};
+    EXPECT_FAILURE(octocell_neighbors(bad, 2, box, periodic, &o, &list), OCTOCELL_NON_FINITE_POSITION, "point 1");
+    bad[3] = INFINITY;
+    EXPECT_FAILURE(octocell_neighbors(bad, 2, box, periodic, &o, &list), OCTOCELL_NON_FINITE_POSITION, "non-finite");
+    octocell_options c = o;
+    c.cutoff = 0.0;
+    EXPECT_FAILURE(octocell_neighbors(x, 2, box, periodic, &c, &list), OCTOCELL_INVALID_CUTOFF, "cutoff");
+    c.cutoff = -1.0;
+    EXPECT_FAILURE(octocell_neighbors(x, 2, box, periodic, &c, &list), OCTOCELL_INVALID_CUTOFF, "cutoff");
+    c.cutoff = NAN;
+    EXPECT_FAILURE(octocell_neighbors(x, 2, box, periodic, &c, &list), OCTOCELL_INVALID_CUTOFF, "NaN");
+    const double flat[9] = {10, 0, 0, 0, 10, 0, 5, 5, 0};
+    EXPECT_FAILURE(octocell_neighbors(x, 2, flat, periodic, &o, &list), OCTOCELL_SINGULAR_BOX, "singular");
+    const double nanbox[9] = {10, 0, 0, 0, NAN, 0, 0, 0, 10};
+    EXPECT_FAILURE(octocell_neighbors(x, 2, nanbox, periodic, &o, &list), OCTOCELL_NON_FINITE_BOX, "row 1");
+    EXPECT_FAILURE(octocell_neighbors(NULL, 2, box, periodic, &o, &list), OCTOCELL_NULL_POINTER, "points");
+    EXPECT_FAILURE(octocell_neighbors(x, 2, NULL, periodic, &o, &list), OCTOCELL_NULL_POINTER, "box");
+    EXPECT_FAILURE(octocell_neighbors(x, 2, box, periodic, NULL, &list), OCTOCELL_NULL_POINTER, "options");
+    EXPECT_FAILURE(octocell_neighbors(x, SIZE_MAX, box, periodic, &o, &list), OCTOCELL_TOO_MANY_POINTS, "n_points");
+    c = o;
+    memset(&c.algorithm, 0x7f, sizeof c.algorithm);
+    EXPECT_FAILURE(octocell_neighbors(x, 2, box, periodic, &c, &list), OCTOCELL_INVALID_OPTION, "algorithm");
+    c = o;
+    c.algorithm = OCTOCELL_GRID;
+    double far[6] = {0, 0, 0, 1e6, 1e6, 1e6};
+    EXPECT_FAILURE(octocell_neighbors(far, 2, NULL, NULL, &c, &list), OCTOCELL_GRID_TOO_LARGE, "OCTREE");
+    CHECK(octocell_neighbors(x, 2, box, periodic, &o, NULL) == OCTOCELL_NULL_POINTER);
+    CHECK(strstr(octocell_last_error(), "list") != NULL);
+    CHECK(strcmp(octocell_status_name(OCTOCELL_SINGULAR_BOX), "OCTOCELL_SINGULAR_BOX") == 0);
+
+    /* The same list keeps working after failures. */
+    CHECK(octocell_neighbors(far, 2, NULL, NULL, &o, &list) == OCTOCELL_OK);
+    CHECK(list.length == 0);
+    octocell_neighbor_list_free(&list);
+    CHECK(list.opaque == NULL && list.length == 0 && list.pairs == NULL);
+    octocell_neighbor_list_free(&list); /* idempotent */
+    octocell_neighbor_list_free(NULL);  /* NULL-safe */
+}
+
+static void test_small_sizes(void) {
+    octocell_options o = octocell_options_default(1.0);
+    octocell_neighbor_list list = {0};
+    CHECK(octocell_neighbors(NULL, 0, NULL, NULL, &o, &list) == OCTOCELL_OK);
+    CHECK(list.length == 0);
+    double one[3] = {0.2, 0.2, 0.2};
+    const double box[9] = {0.5, 0, 0, 0, 10, 0, 0, 0, 10};
+    const bool px[3] = {true, false, false};
+    /* One point in a box narrower than the cutoff: its own images at 0.5 (S = +-1, half: one). */
+    CHECK(octocell_neighbors(one, 1, box, px, &o, &list) == OCTOCELL_OK);
+    CHECK(list.length == 1);
+    if (list.length == 1) {
+        CHECK(list.pairs[0] == 0 && list.pairs[1] == 0);
+        CHECK(abs(list.shifts[0]) == 1 && list.shifts[1] == 0 && list.shifts[2] == 0);
+    }
+    o.full = true;
+    CHECK(octocell_neighbors(one, 1, box, px, &o, &list) == OCTOCELL_OK);
+    CHECK(list.length == 2);
+    octocell_neighbor_list_free(&list);
+}
+
+typedef struct {
+    size_t count;
+    size_t stop_after;
+} visit_state;
+
+static int count_pairs(void *user, size_t i, size_t j, const int32_t *shift, const double *vector, double d2) {
+    visit_state *state = user;
+    (void)i;
+    (void)j;
+    (void)shift;
+    (void)vector;
+    (void)d2;
+    state->count++;
+    return state->count >= state->stop_after;
+}
+
+static void test_visitor(void) {
+    enum { N = 200 };
+    double x[3 * N];
+    unsigned seed = 99u;
+    for (int n = 0; n < 3 * N; n++) x[n] = lcg(&seed) * 6.0;
+    const double box[9] = {6, 0, 0, 0, 6, 0, 0, 0, 6};
+    const bool periodic[3] = {true, true, true};
+    octocell_options o = octocell_options_default(1.2);
+    octocell_neighbor_list list = {0};
+    CHECK(octocell_neighbors(x, N, box, periodic, &o, &list) == OCTOCELL_OK);
+    visit_state state = {0, SIZE_MAX};
+    CHECK(octocell_visit_pairs(x, N, box, periodic, &o, count_pairs, &state) == OCTOCELL_OK);
+    CHECK(state.count == list.length && list.length > 100);
+    visit_state early = {0, 10};
+    CHECK(octocell_visit_pairs(x, N, box, periodic, &o, count_pairs, &early) == OCTOCELL_OK);
+    CHECK(early.count == 10);
+    CHECK(octocell_visit_pairs(x, N, box, periodic, &o, NULL, &early) == OCTOCELL_NULL_POINTER);
+    octocell_neighbor_list_free(&list);
+}
+
+static void test_threads_and_reuse(void) {
+    enum { N = 20000 };
+    double *x = malloc(3 * N * sizeof *x);
+    unsigned seed = 5u;
+    for (int n = 0; n < 3 * N; n++) x[n] = lcg(&seed) * 30.0;
+    const double box[9] = {30, 0, 0, 0, 30, 0, 0, 0, 30};
+    const bool periodic[3] = {true, true, true};
+    octocell_neighbor_list one = {0}, two = {0};
+    octocell_options o = octocell_options_default(2.0);
+    o.n_threads = 1;
+    CHECK(octocell_neighbors(x, N, box, periodic, &o, &one) == OCTOCELL_OK);
+    o.n_threads = 2;
+    for (int repeat = 0; repeat < 3; repeat++) CHECK(octocell_neighbors(x, N, box, periodic, &o, &two) == OCTOCELL_OK);
+    CHECK(one.length == two.length && one.length > 0);
+    CHECK(memcmp(one.pairs, two.pairs, 2 * one.length * sizeof *one.pairs) == 0);
+    CHECK(memcmp(one.shifts, two.shifts, 3 * one.length * sizeof *one.shifts) == 0);
+    CHECK(one.cell_bytes > 0 && one.search_bytes > one.cell_bytes);
+    octocell_neighbor_list_free(&one);
+    octocell_neighbor_list_free(&two);
+    free(x);
+}
+
+int main(void) {
+    octocell_options d = octocell_options_default(2.5);
+    CHECK(d.cutoff == 2.5 && !d.full && !d.inclusive && d.algorithm == OCTOCELL_AUTO);
+    CHECK(d.return_shifts && !d.return_distances && !d.return_vectors && d.n_threads == 0);
+    CHECK(strlen(octocell_version()) > 0);
+    test_against_brute_force();
+    test_errors_leave_the_list_untouched();
+    test_small_sizes();
+    test_visitor();
+    test_threads_and_reuse();
+    printf("capi: %d passed, %d failed\n", checks - failures, failures);
+    return failures == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+}

@@ -1,0 +1,128 @@
+//! The memory figures are counted from the real allocations: a counting allocator sees exactly
+//! what the search reports, and a search repeated on the same input allocates nothing.
+
+use octocell::{Algorithm, NeighborSearch, Options, SimulationBox, Traversal};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+use std::sync::Mutex;
+
+struct Counting;
+static HELD: AtomicUsize = AtomicUsize::new(0);
+static CALLS: AtomicUsize = AtomicUsize::new(0);
+/// Tests share the global counters: run them one at a time.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        HELD.fetch_add(layout.size(), Relaxed);
+        CALLS.fetch_add(1, Relaxed);
+        System.alloc(layout)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        HELD.fetch_sub(layout.size(), Relaxed);
+        System.dealloc(ptr, layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        HELD.fetch_add(new_size, Relaxed);
+        HELD.fetch_sub(layout.size(), Relaxed);
+        CALLS.fetch_add(1, Relaxed);
+        System.realloc(ptr, layout, new_size)
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+fn droplet(n: usize, seed: u64) -> Vec<[f64; 3]> {
+    let mut s = seed;
+    let mut next = move || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let p = [next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 2.0 - 1.0];
+        if p[0] * p[0] + p[1] * p[1] + p[2] * p[2] < 1.0 {
+            out.push([200.0 + 12.0 * p[0], 200.0 + 12.0 * p[1], 200.0 + 12.0 * p[2]]);
+        }
+    }
+    out
+}
+
+const FORMS: [(Algorithm, Traversal); 5] = [
+    (Algorithm::Octree, Traversal::LeafPairs),
+    (Algorithm::Octree, Traversal::PerParticle),
+    (Algorithm::Grid, Traversal::LeafPairs),
+    (Algorithm::Grid, Traversal::PerParticle),
+    (Algorithm::BruteForce, Traversal::LeafPairs),
+];
+
+#[test]
+fn reported_bytes_are_what_the_search_holds() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    // Enough points for the parallel path to split the leaves into chunks; fewer for the
+    // brute force.
+    let large = droplet(12000, 1);
+    let small = droplet(1500, 1);
+    let simbox = SimulationBox::cubic(400.0);
+    for (algorithm, traversal) in FORMS {
+        let points = if algorithm == Algorithm::BruteForce { &small } else { &large };
+        for n_threads in [1, 2] {
+            let options = Options { algorithm, traversal, n_threads, return_distances: true, ..Options::new(2.5) };
+            let before = HELD.load(Relaxed);
+            let mut search = NeighborSearch::new();
+            let list = search.compute(points, &simbox, &options).unwrap();
+            let held = HELD.load(Relaxed) - before;
+            let reported = list.search_bytes() + list.output_bytes();
+            // The test harness's own threads allocate a little meanwhile; the thread pool of a
+            // 2-thread run is the only allocation of the search not reported.
+            let noise = 4096;
+            let pool = if n_threads == 1 { 0 } else { 64 * 1024 };
+            assert!(
+                reported <= held + noise && held <= reported + noise + pool,
+                "{algorithm:?} {traversal:?} {n_threads} threads: held {held} B, reported {reported} B"
+            );
+            assert!(list.cell_bytes() <= list.search_bytes());
+            drop(search);
+        }
+    }
+}
+
+#[test]
+fn octree_cells_follow_the_points_and_grid_cells_the_box() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let points = droplet(3000, 2);
+    let mut bytes = Vec::new();
+    for side in [400.0, 800.0] {
+        let simbox = SimulationBox::cubic(side);
+        let mut row = Vec::new();
+        for algorithm in [Algorithm::Octree, Algorithm::Grid] {
+            let options = Options { algorithm, n_threads: 1, ..Options::new(2.5) };
+            row.push(NeighborSearch::new().compute(&points, &simbox, &options).unwrap().cell_bytes());
+        }
+        bytes.push(row);
+    }
+    // Doubling the box side: the grid's cells grow eightfold, the octree's by one level at most.
+    assert!(bytes[1][1] as f64 > 7.5 * bytes[0][1] as f64, "{bytes:?}");
+    assert!((bytes[1][0] as f64) < 1.1 * bytes[0][0] as f64, "{bytes:?}");
+    assert!(bytes[0][0] * 100 < bytes[0][1], "{bytes:?}");
+}
+
+#[test]
+fn a_repeated_search_allocates_nothing() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let points = droplet(3000, 3);
+    let simbox = SimulationBox::cubic(400.0);
+    for (algorithm, traversal) in FORMS {
+        let options =
+            Options { algorithm, traversal, n_threads: 1, full: true, return_vectors: true, ..Options::new(2.5) };
+        let mut search = NeighborSearch::new();
+        search.compute(&points, &simbox, &options).unwrap();
+        let calls = CALLS.load(Relaxed);
+        let moved: Vec<[f64; 3]> = points.iter().map(|p| [p[0] + 0.01, p[1], p[2] - 0.01]).collect();
+        search.compute(&moved, &simbox, &options).unwrap();
+        search.compute(&points, &simbox, &options).unwrap();
+        // One allocation: `moved` itself.
+        assert_eq!(CALLS.load(Relaxed) - calls, 1, "{algorithm:?} {traversal:?}: allocations in steady state");
+    }
+}
