@@ -6,9 +6,19 @@
 //! one per child position.
 
 /// Number of entries in `POS` and `UPPER`: 26 directions x 8 child positions.
+///
+/// ```
+/// assert_eq!(octocell::tables::TABLE_LEN, 208);
+/// ```
 pub const TABLE_LEN: usize = 208;
 
 /// The table block (start index / 8) of a direction, or None for (0, 0, 0).
+///
+/// ```
+/// use octocell::tables::direction_block;
+/// assert_eq!(direction_block([-1, -1, -1]), Some(0));
+/// assert_eq!(direction_block([1, 1, 1]), Some(25)); // entries 200..207
+/// ```
 pub const fn direction_block(d: [i32; 3]) -> Option<usize> {
     let t = ((d[0] + 1) * 9 + (d[1] + 1) * 3 + (d[2] + 1)) as usize;
     if t == 13 {
@@ -21,6 +31,10 @@ pub const fn direction_block(d: [i32; 3]) -> Option<usize> {
 }
 
 /// The direction of a table block.
+///
+/// ```
+/// assert_eq!(octocell::tables::block_direction(9), [0, -1, -1]); // entries 72..79
+/// ```
 pub const fn block_direction(block: usize) -> [i32; 3] {
     let t = if block < 13 { block } else { block + 1 } as i32;
     [t / 9 - 1, (t / 3) % 3 - 1, t % 3 - 1]
@@ -65,8 +79,17 @@ const fn generate_tables() -> ([u8; TABLE_LEN], [i16; TABLE_LEN]) {
 
 const TABLES: ([u8; TABLE_LEN], [i16; TABLE_LEN]) = generate_tables();
 /// Position of the same-size neighbour, per (direction, child position): the paper's `pos`.
+///
+/// ```
+/// // Table 4 of the paper: the -x-y-z block flips all three bits.
+/// assert_eq!(&octocell::tables::POS[..8], &[7, 6, 5, 4, 3, 2, 1, 0]);
+/// ```
 pub const POS: [u8; TABLE_LEN] = TABLES.0;
 /// Start index of the direction to continue one level up, or -1: the paper's `upper`.
+///
+/// ```
+/// assert_eq!(&octocell::tables::UPPER[..8], &[0, 72, 24, 96, 8, 80, 32, -1]);
+/// ```
 pub const UPPER: [i16; TABLE_LEN] = TABLES.1;
 
 /// Deepest octree the search supports (leaf coordinates are `u32`).

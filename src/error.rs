@@ -4,6 +4,13 @@
 use std::fmt;
 
 /// Why a search was refused. Each variant names the offending input.
+///
+/// ```
+/// use octocell::{neighbor_list, Error, Options, SimulationBox};
+/// let err = neighbor_list(&[[0.0; 3]], &SimulationBox::open(), &Options::new(-1.0)).unwrap_err();
+/// assert_eq!(err, Error::InvalidCutoff(-1.0));
+/// assert_eq!(err.to_string(), "cutoff must be finite and positive, got -1");
+/// ```
 #[derive(Debug, Clone, PartialEq)]
 pub enum Error {
     /// A coordinate is NaN or infinite.
@@ -59,7 +66,15 @@ pub enum Error {
     },
 }
 
-/// Largest relative volume of the periodic rows that counts as singular.
+/// Largest relative volume of the periodic rows that counts as singular: the volume spanned
+/// by the periodic rows over the product of their lengths (1 for orthogonal rows).
+///
+/// ```
+/// use octocell::{neighbor_list, Error, Options, SimulationBox, SINGULAR_BOX_TOLERANCE};
+/// let flat = SimulationBox::new([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 1e-12]], [true; 3]);
+/// let err = neighbor_list(&[[0.0; 3]], &flat, &Options::new(0.1)).unwrap_err();
+/// assert!(matches!(err, Error::SingularBox { relative_volume } if relative_volume < SINGULAR_BOX_TOLERANCE));
+/// ```
 pub const SINGULAR_BOX_TOLERANCE: f64 = 1e-10;
 
 impl fmt::Display for Error {

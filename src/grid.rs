@@ -9,6 +9,13 @@ use crate::paper_form::ChainIndex;
 use std::ops::ControlFlow;
 
 /// Most cells the dense grid may allocate (1 GiB of `u32` cell heads).
+///
+/// ```
+/// use octocell::{neighbor_list, Algorithm, Error, Options, SimulationBox};
+/// let o = Options { algorithm: Algorithm::Grid, ..Options::new(1.0) };
+/// let err = neighbor_list(&[[0.0; 3], [1e4; 3]], &SimulationBox::open(), &o).unwrap_err();
+/// assert!(matches!(err, Error::GridTooLarge { limit: octocell::GRID_CELL_LIMIT, .. }));
+/// ```
 pub const GRID_CELL_LIMIT: usize = 1 << 28;
 
 /// Cells the grid needs for a binning, or the error that it needs too many.

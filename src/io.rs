@@ -17,8 +17,12 @@ use std::path::Path;
 /// assert_eq!(b.periodic(), [true; 3]);
 /// ```
 pub fn box_from_cell(cell: &UnitCell) -> SimulationBox {
-    if cell.shape() == CellShape::Infinite {
-        return SimulationBox::open();
+    match cell.shape() {
+        CellShape::Infinite => return SimulationBox::open(),
+        // chemfiles builds its matrix from lengths and angles: cos(90 degrees) leaves 1e-15
+        // off the diagonal. An orthorhombic cell is exactly its lengths.
+        CellShape::Orthorhombic => return SimulationBox::orthorhombic(cell.lengths()),
+        CellShape::Triclinic => {}
     }
     let m = cell.matrix();
     let rows = [[m[0][0], m[1][0], m[2][0]], [m[0][1], m[1][1], m[2][1]], [m[0][2], m[1][2], m[2][2]]];
@@ -92,4 +96,14 @@ pub fn write_system(
     frame.set_cell(&cell_from_box(simbox));
     let mut trajectory = Trajectory::open(path.as_ref(), 'w')?;
     trajectory.write(&frame)
+}
+
+/// Stops chemfiles from printing its own warnings on standard error; its errors still come
+/// back as values (and say the same thing).
+///
+/// ```
+/// octocell::io::silence_chemfiles_warnings();
+/// ```
+pub fn silence_chemfiles_warnings() {
+    chemfiles::set_warning_callback(|_: &str| {});
 }

@@ -1,9 +1,22 @@
 //! What a search is asked for.
 
 /// Which search runs. All give the same pairs; they differ in time and memory.
+///
+/// ```
+/// use octocell::{neighbor_list, Algorithm, Options, SimulationBox};
+/// let points = [[0.0; 3], [1.0, 0.0, 0.0]];
+/// for algorithm in [Algorithm::Octree, Algorithm::Grid, Algorithm::BruteForce] {
+///     let list = neighbor_list(&points, &SimulationBox::open(), &Options { algorithm, ..Options::new(1.5) }).unwrap();
+///     assert_eq!(list.len(), 1);
+/// }
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Algorithm {
-    /// Picks the one expected fastest (see [`Algorithm::resolve`] for the rule).
+    /// Picks the one expected fastest, in this order: BRUTE_FORCE when n^2 times the
+    /// periodic images it would visit is at most 4096 (a handful of points); GRID when the
+    /// dense grid has at most 2 cells per point (a dense system); OCTREE otherwise (sparse,
+    /// clustered, or in a huge box). [`NeighborList::algorithm`](crate::NeighborList::algorithm)
+    /// tells which ran.
     #[default]
     Auto,
     /// The octree linked-list cell list of Ryu (2013): memory follows the points.
@@ -15,6 +28,12 @@ pub enum Algorithm {
 }
 
 /// How the octree and the grid walk their cells.
+///
+/// ```
+/// use octocell::{neighbor_list, Algorithm, Options, SimulationBox, Traversal};
+/// let o = Options { algorithm: Algorithm::Octree, traversal: Traversal::PerParticle, ..Options::new(1.5) };
+/// assert_eq!(neighbor_list(&[[0.0; 3], [1.0; 3]], &SimulationBox::open(), &o).unwrap().len(), 0);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Traversal {
     /// Points sorted by leaf, neighbour leaves found once per leaf, each leaf tested against

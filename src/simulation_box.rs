@@ -176,10 +176,8 @@ fn scaled(v: [f64; 3], s: f64) -> [f64; 3] {
 fn complete_basis(rows: &[[f64; 3]; 3], periodic: [bool; 3], lengths: [f64; 3]) -> [[f64; 3]; 3] {
     // Axes listed periodic first, then open, without allocating.
     let mut axes = [0usize; 3];
-    let mut filled = 0;
-    for k in (0..3).filter(|&k| periodic[k]).chain((0..3).filter(|&k| !periodic[k])) {
-        axes[filled] = k;
-        filled += 1;
+    for (slot, k) in (0..3).filter(|&k| periodic[k]).chain((0..3).filter(|&k| !periodic[k])).enumerate() {
+        axes[slot] = k;
     }
     let n_periodic = periodic.iter().filter(|&&p| p).count();
     let (periodic_axes, open_axes) = axes.split_at(n_periodic);

@@ -22,7 +22,7 @@ struct Args {
     #[arg(long, default_value = "")]
     format: String,
     /// Pairs closer than this are listed.
-    #[arg(long, default_value_t = 2.5)]
+    #[arg(long, default_value_t = 2.5, allow_negative_numbers = true)]
     cutoff: f64,
     /// Which search runs.
     #[arg(long, value_enum, default_value_t = AlgorithmArg::Auto)]
@@ -48,7 +48,8 @@ struct Args {
     /// Searches to time; the median is printed.
     #[arg(long, default_value_t = 3)]
     repeat: usize,
-    /// Write the pairs as text (i j S0 S1 S2 [d]) to this file, "-" for standard output.
+    /// Write the pairs as text (i j S0 S1 S2, then d with --distances) to this file, "-" for
+    /// standard output.
     #[arg(long)]
     text: Option<PathBuf>,
     /// Write the pairs as NumPy arrays into this folder: pairs.npy (n x 2 uint32),
@@ -82,6 +83,7 @@ fn main() -> ExitCode {
 }
 
 fn run(args: Args) -> Result<(), String> {
+    octocell::io::silence_chemfiles_warnings();
     let default = args.file.is_none();
     let path = args.file.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_SYSTEM));
     let (points, mut simbox) =

@@ -1,0 +1,177 @@
+//! The Rust API's contract: errors name the problem and leave an earlier list untouched, small
+//! sizes work, the visitor sees the list's pairs, threads change nothing.
+
+mod common;
+
+use common::*;
+use octocell::{neighbor_list, Algorithm, Error, NeighborSearch, Options, SimulationBox, Traversal};
+use std::ops::ControlFlow;
+
+const ALL: [(Algorithm, Traversal); 6] = [
+    (Algorithm::Auto, Traversal::LeafPairs),
+    (Algorithm::Octree, Traversal::LeafPairs),
+    (Algorithm::Octree, Traversal::PerParticle),
+    (Algorithm::Grid, Traversal::LeafPairs),
+    (Algorithm::Grid, Traversal::PerParticle),
+    (Algorithm::BruteForce, Traversal::LeafPairs),
+];
+
+fn random_points(n: usize, side: f64, seed: u64) -> Vec<[f64; 3]> {
+    let mut s = seed;
+    let mut next = move || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64 * side
+    };
+    (0..n).map(|_| [next(), next(), next()]).collect()
+}
+
+#[test]
+fn bad_input_gives_a_specific_error_and_keeps_the_list() {
+    let cube = SimulationBox::cubic(10.0);
+    let good = [[0.0; 3], [1.0, 0.0, 0.0]];
+    for (algorithm, traversal) in ALL {
+        let o = Options { algorithm, traversal, ..Options::new(1.5) };
+        let mut search = NeighborSearch::new();
+        assert_eq!(search.compute(&good, &cube, &o).unwrap().len(), 1);
+        let before: Vec<[u32; 2]> = search.list().pairs().to_vec();
+
+        let cases: Vec<(Vec<[f64; 3]>, SimulationBox, f64, &str)> = vec![
+            (vec![[0.0; 3], [f64::NAN, 0.0, 0.0]], cube, 1.5, "point 1 has a non-finite coordinate x = NaN"),
+            (vec![[0.0, f64::INFINITY, 0.0]], cube, 1.5, "point 0 has a non-finite coordinate y = inf"),
+            (vec![[0.0, 0.0, f64::NEG_INFINITY]], cube, 1.5, "coordinate z = -inf"),
+            (good.to_vec(), cube, 0.0, "cutoff must be finite and positive, got 0"),
+            (good.to_vec(), cube, -2.0, "got -2"),
+            (good.to_vec(), cube, f64::NAN, "got NaN"),
+            (good.to_vec(), cube, f64::INFINITY, "got inf"),
+            (
+                good.to_vec(),
+                SimulationBox::new([[1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 0.0, 1.0]], [true; 3]),
+                1.5,
+                "singular",
+            ),
+            (
+                good.to_vec(),
+                SimulationBox::new([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [f64::NAN, 0.0, 1.0]], [true; 3]),
+                1.5,
+                "periodic box row 2 has a non-finite entry",
+            ),
+            (vec![[1e300, 0.0, 0.0], [-1e300, 0.0, 0.0]], SimulationBox::open(), 1.0, "leaves along axis 0"),
+            (vec![[1e12, 0.0, 0.0]], SimulationBox::cubic(1.0), 1.0, "periods outside"),
+            (good.to_vec(), SimulationBox::cubic(1e-3), 1.5, "images"),
+        ];
+        for (points, simbox, cutoff, words) in cases {
+            let o = Options { cutoff, ..o };
+            let err = search.compute(&points, &simbox, &o).unwrap_err();
+            assert!(err.to_string().contains(words), "{algorithm:?}: '{err}' should say '{words}'");
+            assert_eq!(search.list().pairs(), &before[..], "{algorithm:?}: list changed by '{err}'");
+            let mut called = false;
+            let visit = search.for_each_pair(&points, &simbox, &o, |_| {
+                called = true;
+                ControlFlow::Continue(())
+            });
+            assert!(visit.is_err() && !called);
+        }
+    }
+}
+
+#[test]
+fn the_grid_refuses_a_huge_sparse_box_and_the_octree_does_not() {
+    let points = [[0.0; 3], [1.0, 0.0, 0.0], [5000.0, 5000.0, 5000.0]];
+    let simbox = SimulationBox::cubic(10000.0);
+    let grid = Options { algorithm: Algorithm::Grid, ..Options::new(2.0) };
+    match neighbor_list(&points, &simbox, &grid).unwrap_err() {
+        Error::GridTooLarge { cells, .. } => assert!(cells > 1.2e11, "{cells}"),
+        e => panic!("{e}"),
+    }
+    for algorithm in [Algorithm::Octree, Algorithm::Auto] {
+        let list = neighbor_list(&points, &simbox, &Options { algorithm, ..grid }).unwrap();
+        assert_eq!(list.len(), 1);
+        assert_ne!(list.algorithm(), Algorithm::Grid);
+        assert!(list.cell_bytes() < 10_000, "{}", list.cell_bytes());
+    }
+}
+
+#[test]
+fn zero_one_and_two_points() {
+    let boxes = [SimulationBox::open(), SimulationBox::cubic(3.0), SimulationBox::cubic(0.7)];
+    for simbox in boxes {
+        for (algorithm, traversal) in ALL {
+            let o = Options { algorithm, traversal, full: true, ..Options::new(1.0) };
+            for n in 0..=2 {
+                let points: Vec<[f64; 3]> = (0..n).map(|k| [0.1 + 0.3 * k as f64, 0.2, 0.2]).collect();
+                let list = neighbor_list(&points, &simbox, &o).unwrap();
+                let want = naive_pairs(&points, &simbox, 1.0, false).len() * 2;
+                assert_eq!(list.len(), want, "{n} points {algorithm:?} {traversal:?} {simbox:?}");
+            }
+        }
+    }
+    // One point in a box narrower than the cutoff sees its own images: (0, 0, S != 0).
+    let list = neighbor_list(&[[0.1, 0.1, 0.1]], &SimulationBox::cubic(0.7), &Options::new(1.0)).unwrap();
+    assert_eq!(list.len(), 9); // 18 images within 1.0 of a 0.7 cubic lattice (6 + 12), halved
+    assert!(list.pairs().iter().all(|p| p == &[0, 0]));
+}
+
+#[test]
+fn the_visitor_sees_the_pairs_of_the_list() {
+    let points = random_points(800, 8.0, 11);
+    let simbox = SimulationBox::new([[8.0, 0.0, 0.0], [1.0, 8.0, 0.0], [-0.5, 2.0, 8.0]], [true, false, true]);
+    for (algorithm, traversal) in ALL {
+        for full in [false, true] {
+            let o = Options { algorithm, traversal, full, ..Options::new(1.1) };
+            let mut search = NeighborSearch::new();
+            let want = oriented(search.compute(&points, &simbox, &o).unwrap());
+            let mut got = Vec::new();
+            let flow = search
+                .for_each_pair(&points, &simbox, &o, |p| {
+                    got.push((p.i as u32, p.j as u32, p.shift));
+                    ControlFlow::Continue(())
+                })
+                .unwrap();
+            assert_eq!(flow, ControlFlow::Continue(()));
+            got.sort();
+            assert_eq!(got, want, "{algorithm:?} {traversal:?} full {full}");
+            let mut count = 0;
+            let flow = search
+                .for_each_pair(&points, &simbox, &o, |_| {
+                    count += 1;
+                    if count == 5 {
+                        ControlFlow::Break(())
+                    } else {
+                        ControlFlow::Continue(())
+                    }
+                })
+                .unwrap();
+            assert_eq!((flow, count), (ControlFlow::Break(()), 5));
+        }
+    }
+}
+
+#[test]
+fn one_and_two_threads_give_the_same_list() {
+    // Large enough that the leaf-pair search is split into parallel chunks.
+    let points = random_points(40_000, 34.0, 5);
+    let simbox = SimulationBox::new([[34.0, 0.0, 0.0], [3.0, 34.0, 0.0], [2.0, -4.0, 34.0]], [true; 3]);
+    let mut lists = Vec::new();
+    for algorithm in [Algorithm::Octree, Algorithm::Grid] {
+        for n_threads in [1, 2, 0] {
+            let o = Options { algorithm, n_threads, return_vectors: true, ..Options::new(2.5) };
+            let list = neighbor_list(&points, &simbox, &o).unwrap();
+            lists.push((algorithm, n_threads, list));
+        }
+    }
+    let (_, _, first) = &lists[0];
+    assert!(first.len() > 1_000_000);
+    for (algorithm, n_threads, list) in &lists {
+        assert_eq!(keys(list), keys(first), "{algorithm:?} {n_threads} threads");
+    }
+    // Same algorithm: the same order too, whatever the thread count.
+    for w in lists.chunks(3) {
+        for (_, _, l) in w {
+            assert_eq!(l.pairs(), w[0].2.pairs());
+            assert_eq!(l.vectors(), w[0].2.vectors());
+        }
+    }
+    // The per-particle form agrees on the same system.
+    let o = Options { algorithm: Algorithm::Octree, traversal: Traversal::PerParticle, ..Options::new(2.5) };
+    assert_eq!(keys(&neighbor_list(&points, &simbox, &o).unwrap()), keys(first));
+}
