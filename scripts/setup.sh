@@ -1,17 +1,28 @@
 #!/usr/bin/env bash
-# Installs what building and testing octocell needs on a fresh Debian machine: cmake (chemfiles'
-# C++ core), valgrind (C tests), a C/C++ compiler, and the pinned cbindgen. Skips what is there.
+# Installs what building and testing octocell needs on a fresh Debian machine, skipping what is
+# there: cmake (chemfiles' C++ core), a C/C++ compiler, valgrind (C tests), LAMMPS (reference
+# lists), ASE, numpy and pytest (Python tests), and the pinned cbindgen (header drift check).
 set -euo pipefail
 CBINDGEN_VERSION=0.29.4
+APT_PACKAGES=(cmake gcc g++ valgrind python3 lammps liblammps-dev python3-lammps)
+PIP_PACKAGES=(numpy ase pytest)
+
 need=()
-for tool in cmake:cmake valgrind:valgrind cc:gcc c++:g++ python3:python3; do
-    command -v "${tool%%:*}" >/dev/null 2>&1 || need+=("${tool##*:}")
+for p in "${APT_PACKAGES[@]}"; do
+    dpkg -s "$p" >/dev/null 2>&1 || need+=("$p")
 done
 if [ ${#need[@]} -gt 0 ]; then
     sudo=""
     [ "$(id -u)" -eq 0 ] || sudo=sudo
     $sudo apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${need[@]}"
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${need[@]}" >/dev/null
+fi
+missing=()
+for p in "${PIP_PACKAGES[@]}"; do
+    python3 -c "import $p" >/dev/null 2>&1 || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+    python3 -m pip install -q --disable-pip-version-check "${missing[@]}"
 fi
 if [ "$(cbindgen --version 2>/dev/null)" != "cbindgen $CBINDGEN_VERSION" ]; then
     cargo install --locked cbindgen --version "$CBINDGEN_VERSION"

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Every test of the project, from a fresh machine: installs what is missing, then formatting,
-# lints, header drift, Rust tests (unit, property, memory, doc), docs, C tests under
-# AddressSanitizer and valgrind, and the command-line tool on the shipped default system.
+# lints, header drift, Rust tests (unit, property, hard cases, memory, doc), docs, C tests under
+# AddressSanitizer and valgrind, the Python front end, the reference comparison with ASE and
+# LAMMPS (writes docs/validation.md), and the command-line tool on the shipped default system.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
@@ -29,6 +30,15 @@ RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
 
 step "C tests"
 tests/c/run.sh
+
+step "Python front end (pip install of python/, then pytest)"
+python3 -m pip install -q --disable-pip-version-check ./python
+python3 -m pytest -q tests/python python/octocell --doctest-modules -p no:cacheprovider
+
+step "reference comparison with ASE and LAMMPS (docs/validation.md)"
+start=$(date +%s)
+python3 tests/python/validation.py 2>/dev/null
+echo "reference comparison took $(( $(date +%s) - start )) s"
 
 step "command-line tool on the default system"
 cargo run --release --quiet -p octocell-cli -- --repeat 1

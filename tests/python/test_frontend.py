@@ -1,0 +1,88 @@
+"""The Python front end: ASE's conventions, state kept between calls, errors as ValueError."""
+import numpy as np
+import pytest
+from ase import Atoms
+from ase.neighborlist import neighbor_list as ase_neighbor_list
+
+import octocell
+
+
+def system(n=300, side=8.0, seed=1):
+    rng = np.random.default_rng(seed)
+    cell = np.array([[side, 0, 0], [1.0, side, 0], [-0.5, 0.7, side]])
+    return rng.random((n, 3)) @ cell, cell
+
+
+def test_matches_ase_on_atoms_and_on_plain_arrays():
+    x, cell = system()
+    atoms = Atoms("Ar%d" % len(x), positions=x, cell=cell, pbc=[True, False, True])
+    ai, aj, ad, aD, aS = ase_neighbor_list("ijdDS", atoms, 2.0)
+    for result in (octocell.neighbor_list("ijdDS", atoms, 2.0),
+                   octocell.neighbor_list("ijdDS", positions=x, cell=cell, pbc=[True, False, True], cutoff=2.0)):
+        i, j, d, D, S = result
+        assert np.all(np.diff(i) >= 0)  # sorted by i, as ASE returns it
+        ours = {(a, b, tuple(s)): (dd, tuple(DD)) for a, b, dd, DD, s in zip(i, j, d, D, S)}
+        theirs = {(a, b, tuple(s)): (dd, tuple(DD)) for a, b, dd, DD, s in zip(ai, aj, ad, aD, aS)}
+        assert ours.keys() == theirs.keys()
+        for k, (dd, DD) in ours.items():
+            assert abs(dd - theirs[k][0]) <= 1e-12 * dd
+            assert np.allclose(DD, theirs[k][1], rtol=0, atol=1e-12 * dd)
+        assert i.dtype == np.intp and S.dtype == np.intp
+
+
+def test_one_quantity_returns_one_array_and_half_lists_halve():
+    x, cell = system()
+    d_full = octocell.neighbor_list("d", positions=x, cell=cell, pbc=True, cutoff=1.5)
+    d_half = octocell.neighbor_list("d", positions=x, cell=cell, pbc=True, cutoff=1.5, full=False)
+    assert isinstance(d_full, np.ndarray) and len(d_full) == 2 * len(d_half) > 0
+    assert np.allclose(np.sort(d_full[::1]), np.sort(np.repeat(d_half, 2)))
+
+
+def test_neighbor_list_object_reuses_state_and_survives_errors():
+    x, cell = system()
+    nl = octocell.NeighborList(cutoff=1.5, full=False, algorithm="octree")
+    i1, j1, S1 = nl.compute(x, cell, True, "ijS")
+    assert nl.cell_bytes > 0 and nl.search_bytes >= nl.cell_bytes
+    bad = x.copy()
+    bad[7, 1] = np.nan
+    with pytest.raises(ValueError, match="point 7 has a non-finite coordinate y = NaN"):
+        nl.compute(bad, cell, True, "ijS")
+    # Earlier results are untouched and the object still works.
+    i2, j2, S2 = nl.compute(x, cell, True, "ijS")
+    assert np.array_equal(i1, i2) and np.array_equal(j1, j2) and np.array_equal(S1, S2)
+    (d,) = nl.compute(x, cell, True, "d", copy=False)
+    assert not d.flags.owndata
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(cutoff=-1.0), "cutoff must be finite and positive, got -1"),
+        (dict(cutoff=float("nan")), "got NaN"),
+        (dict(cell=np.array([[1.0, 0, 0], [2.0, 0, 0], [0, 0, 1.0]])), "singular"),
+        (dict(cell=np.eye(2)), "cell must be 3 x 3"),
+        (dict(positions=np.zeros((4, 2))), "positions must be an N x 3 array"),
+        (dict(algorithm="hash"), "algorithm must be one of"),
+        (dict(cell=None), "a periodic axis needs a cell"),
+    ],
+)
+def test_bad_input_raises_value_error_with_the_message(kwargs, message):
+    x, cell = system(20)
+    args = dict(positions=x, cell=cell, pbc=True, cutoff=1.0)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=message):
+        octocell.neighbor_list("ij", **args)
+
+
+def test_unknown_quantity_is_refused():
+    x, cell = system(20)
+    with pytest.raises(ValueError, match="unknown quantity 'q'"):
+        octocell.NeighborList(1.0).compute(x, cell, True, "ijq")
+
+
+def test_empty_and_single_point():
+    i, j = octocell.neighbor_list("ij", positions=np.zeros((0, 3)), cutoff=1.0)
+    assert len(i) == len(j) == 0
+    i, S = octocell.neighbor_list("iS", positions=np.zeros((1, 3)), cell=np.eye(3) * 0.9, pbc=True, cutoff=1.0)
+    assert len(i) == 6 and sorted(map(tuple, S)) == sorted([(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0),
+                                                          (0, 0, 1), (0, 0, -1)])
