@@ -25,6 +25,9 @@ cargo clippy --release --workspace --all-targets -- -D warnings
 step "Rust tests"
 cargo test --release --workspace
 
+step "fuzzing: octree and grid against brute force on arbitrary systems (2 minutes)"
+FUZZ_SECONDS=${FUZZ_SECONDS:-120} cargo test --release --test fuzz -- --ignored --nocapture 2>&1 | grep -E "^fuzz:|test result|panicked|minimal"
+
 step "docs"
 RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
 

@@ -272,6 +272,54 @@ static void test_threads_and_reuse(void) {
     free(x);
 }
 
+/* Hard cases through the C API: ties at the cutoff under both conventions, points on box
+ * faces (0, L, -0.0, one ulp below L), coincident points. */
+static void test_hard_cases(void) {
+    enum { SIDE = 5, N = SIDE * SIDE * SIDE, CAP = 4096 };
+    double x[3 * (N + 4)];
+    for (int n = 0; n < N; n++) {
+        x[3 * n] = n % SIDE;
+        x[3 * n + 1] = (n / SIDE) % SIDE;
+        x[3 * n + 2] = n / (SIDE * SIDE);
+    }
+    const double L = SIDE;
+    const double lengths[3] = {L, L, L};
+    const double box[9] = {L, 0, 0, 0, L, 0, 0, 0, L};
+    const bool periodic[3] = {true, true, true};
+    octocell_options o = octocell_options_default(1.0);
+    octocell_neighbor_list list = {0};
+    CHECK(octocell_neighbors(x, N, box, periodic, &o, &list) == OCTOCELL_OK);
+    CHECK(list.length == 0); /* every neighbour sits at exactly r = 1 */
+    o.inclusive = true;
+    CHECK(octocell_neighbors(x, N, box, periodic, &o, &list) == OCTOCELL_OK);
+    CHECK(list.length == 3 * N);
+
+    /* Faces and coincident points appended to the lattice. */
+    const double below = nextafter(L, 0.0);
+    const double extra[12] = {L, L, L, -0.0, -0.0, -0.0, below, 0.0, below, 2.0, 2.0, 2.0};
+    memcpy(x + 3 * N, extra, sizeof extra);
+    pair_key *want = malloc(CAP * sizeof *want);
+    pair_key *got = malloc(CAP * sizeof *got);
+    for (int inclusive = 0; inclusive < 2; inclusive++) {
+        for (int a = 1; a <= 3; a++) {
+            o = octocell_options_default(1.0);
+            o.inclusive = inclusive;
+            o.algorithm = (octocell_algorithm)a;
+            size_t n_want = brute_force(x, N + 4, lengths, periodic, 1.0, inclusive, want, CAP);
+            qsort(want, n_want, sizeof *want, key_cmp);
+            CHECK(octocell_neighbors(x, N + 4, box, periodic, &o, &list) == OCTOCELL_OK);
+            CHECK(list.length == n_want);
+            for (size_t p = 0; p < list.length && p < CAP; p++)
+                got[p] = canonical(list.pairs[2 * p], list.pairs[2 * p + 1], &list.shifts[3 * p]);
+            qsort(got, list.length, sizeof *got, key_cmp);
+            CHECK(list.length == n_want && memcmp(got, want, n_want * sizeof *got) == 0);
+        }
+    }
+    free(want);
+    free(got);
+    octocell_neighbor_list_free(&list);
+}
+
 int main(void) {
     octocell_options d = octocell_options_default(2.5);
     CHECK(d.cutoff == 2.5 && !d.full && !d.inclusive && d.algorithm == OCTOCELL_AUTO);
@@ -280,6 +328,7 @@ int main(void) {
     test_against_brute_force();
     test_errors_leave_the_list_untouched();
     test_small_sizes();
+    test_hard_cases();
     test_visitor();
     test_threads_and_reuse();
     printf("capi: %d passed, %d failed\n", checks - failures, failures);
