@@ -48,15 +48,15 @@ fn system() -> impl Strategy<Value = System> {
                     *r = [c * x - s * y, s * c * x + c * c * y - s * z, s * s * x + s * c * y + c * z];
                 }
             }
-            let mut rng = Lcg(seed | 1);
+            let mut rng = lcg(seed | 1);
             let mut points = Vec::with_capacity(n);
-            let centre = [rng.next(), rng.next(), rng.next()];
+            let centre = [rng(), rng(), rng()];
             for _ in 0..n {
                 // Fractional coordinates from -0.5 to 1.5: outside the box too.
                 let f = if clustered {
-                    [centre[0] + 0.1 * rng.next(), centre[1] + 0.1 * rng.next(), centre[2] + 0.1 * rng.next()]
+                    [centre[0] + 0.1 * rng(), centre[1] + 0.1 * rng(), centre[2] + 0.1 * rng()]
                 } else {
-                    [2.0 * rng.next() - 0.5, 2.0 * rng.next() - 0.5, 2.0 * rng.next() - 0.5]
+                    [2.0 * rng() - 0.5, 2.0 * rng() - 0.5, 2.0 * rng() - 0.5]
                 };
                 let mut x = [0.0; 3];
                 for k in 0..3 {
@@ -75,22 +75,8 @@ fn system() -> impl Strategy<Value = System> {
         })
 }
 
-/// A tiny deterministic generator so that strategies stay reproducible and cheap.
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
-const ALGORITHMS: [(Algorithm, Traversal); 5] = [
-    (Algorithm::Octree, Traversal::LeafPairs),
-    (Algorithm::Octree, Traversal::PerParticle),
-    (Algorithm::Grid, Traversal::LeafPairs),
-    (Algorithm::Grid, Traversal::PerParticle),
-    (Algorithm::Auto, Traversal::LeafPairs),
-];
+/// Every algorithm but the brute force, which is the reference here.
+const ALGORITHMS: [(Algorithm, Traversal); 5] = [ALL_FORMS[0], ALL_FORMS[1], ALL_FORMS[2], ALL_FORMS[3], ALL_FORMS[4]];
 
 fn options(sys: &System, algorithm: Algorithm, traversal: Traversal, full: bool) -> Options {
     Options {

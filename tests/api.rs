@@ -7,22 +7,11 @@ use common::*;
 use octocell::{neighbor_list, Algorithm, Error, NeighborSearch, Options, SimulationBox, Traversal};
 use std::ops::ControlFlow;
 
-const ALL: [(Algorithm, Traversal); 6] = [
-    (Algorithm::Auto, Traversal::LeafPairs),
-    (Algorithm::Octree, Traversal::LeafPairs),
-    (Algorithm::Octree, Traversal::PerParticle),
-    (Algorithm::Grid, Traversal::LeafPairs),
-    (Algorithm::Grid, Traversal::PerParticle),
-    (Algorithm::BruteForce, Traversal::LeafPairs),
-];
+const ALL: [(Algorithm, Traversal); 6] = ALL_FORMS;
 
 fn random_points(n: usize, side: f64, seed: u64) -> Vec<[f64; 3]> {
-    let mut s = seed;
-    let mut next = move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64 * side
-    };
-    (0..n).map(|_| [next(), next(), next()]).collect()
+    let mut r = lcg(seed);
+    (0..n).map(|_| [side * r(), side * r(), side * r()]).collect()
 }
 
 #[test]

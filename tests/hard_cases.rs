@@ -8,14 +8,7 @@ mod common;
 use common::*;
 use octocell::{neighbor_list, Algorithm, Error, NeighborList, Options, SimulationBox, Traversal};
 
-const ALL: [(Algorithm, Traversal); 6] = [
-    (Algorithm::Auto, Traversal::LeafPairs),
-    (Algorithm::Octree, Traversal::LeafPairs),
-    (Algorithm::Octree, Traversal::PerParticle),
-    (Algorithm::Grid, Traversal::LeafPairs),
-    (Algorithm::Grid, Traversal::PerParticle),
-    (Algorithm::BruteForce, Traversal::LeafPairs),
-];
+const ALL: [(Algorithm, Traversal); 6] = ALL_FORMS;
 
 fn run(
     points: &[[f64; 3]],
@@ -44,14 +37,6 @@ fn agrees(points: &[[f64; 3]], simbox: &SimulationBox, cutoff: f64, inclusive: b
         check_columns(&list, points, simbox, cutoff, inclusive, 1e-12);
     }
     want.len()
-}
-
-fn lcg(seed: u64) -> impl FnMut() -> f64 {
-    let mut s = seed;
-    move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 fn cubic_lattice(side: usize, spacing: f64) -> Vec<[f64; 3]> {

@@ -1,6 +1,9 @@
 //! The memory figures are counted from the real allocations: a counting allocator sees exactly
 //! what the search reports, and a search repeated on the same input allocates nothing.
 
+mod common;
+
+use common::{lcg, ALL_FORMS};
 use octocell::{Algorithm, NeighborSearch, Options, SimulationBox, Traversal};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
@@ -34,11 +37,7 @@ unsafe impl GlobalAlloc for Counting {
 static ALLOCATOR: Counting = Counting;
 
 fn droplet(n: usize, seed: u64) -> Vec<[f64; 3]> {
-    let mut s = seed;
-    let mut next = move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut next = lcg(seed);
     let mut out = Vec::with_capacity(n);
     while out.len() < n {
         let p = [next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 2.0 - 1.0];
@@ -49,13 +48,8 @@ fn droplet(n: usize, seed: u64) -> Vec<[f64; 3]> {
     out
 }
 
-const FORMS: [(Algorithm, Traversal); 5] = [
-    (Algorithm::Octree, Traversal::LeafPairs),
-    (Algorithm::Octree, Traversal::PerParticle),
-    (Algorithm::Grid, Traversal::LeafPairs),
-    (Algorithm::Grid, Traversal::PerParticle),
-    (Algorithm::BruteForce, Traversal::LeafPairs),
-];
+/// Every algorithm and traversal but AUTO (which is one of them).
+const FORMS: [(Algorithm, Traversal); 5] = [ALL_FORMS[1], ALL_FORMS[2], ALL_FORMS[3], ALL_FORMS[4], ALL_FORMS[5]];
 
 #[test]
 fn reported_bytes_are_what_the_search_holds() {
