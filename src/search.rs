@@ -167,17 +167,7 @@ impl NeighborSearch {
     {
         let (algorithm, cells) = self.prepare(points, simbox, options)?;
         let mut sink = VisitorSink { full: options.full, visit };
-        match (algorithm, options.traversal) {
-            (Algorithm::Octree, Traversal::LeafPairs) => {
-                self.octree.build(&self.binning);
-                Ok(search_leaves(&self.binning, &self.octree, 0..self.octree.leaves(), &mut sink))
-            }
-            (Algorithm::Grid, Traversal::LeafPairs) => {
-                self.grid.build(&self.binning, cells);
-                Ok(search_leaves(&self.binning, &self.grid, 0..self.grid.leaves(), &mut sink))
-            }
-            _ => Ok(self.run_sequential(algorithm, options.traversal, cells, &mut sink)),
-        }
+        Ok(self.run_sequential(algorithm, options.traversal, cells, &mut sink))
     }
 
     /// Validates and bins the input, and resolves AUTO. Returns the algorithm and, for the
@@ -209,6 +199,7 @@ impl NeighborSearch {
     ) -> ControlFlow<()> {
         let b = &self.binning;
         match (algorithm, traversal) {
+            // `prepare` has resolved AUTO already.
             (Algorithm::BruteForce, _) | (Algorithm::Auto, _) => search_all_pairs(b, sink),
             (Algorithm::Octree, Traversal::PerParticle) => {
                 self.tree_chains.reset(b.dims);
