@@ -171,6 +171,17 @@ impl Binning {
         self.frame.as_ref().expect("prepare succeeded")
     }
 
+    /// The largest squared distance that passes the cutoff test: cutoff^2 when inclusive, the
+    /// float just below it when strict (d^2 < c^2 and d^2 <= prev(c^2) agree on every float).
+    #[inline]
+    pub fn squared_limit(&self) -> f64 {
+        if self.inclusive {
+            self.cutoff2
+        } else {
+            self.cutoff2.next_down()
+        }
+    }
+
     /// Whether a squared distance passes the cutoff test.
     #[inline(always)]
     pub fn accepts(&self, d2: f64) -> bool {
@@ -179,17 +190,6 @@ impl Binning {
         } else {
             d2 < self.cutoff2
         }
-    }
-
-    /// The shift of the input positions for a pair found with leaf-level shift `s` between
-    /// wrapped points i and j: x = x' + image . rows, so S = s - image_j + image_i.
-    #[inline(always)]
-    pub fn input_shift(&self, i: usize, j: usize, s: [i32; 3]) -> [i32; 3] {
-        if self.image.is_empty() {
-            return s;
-        }
-        let (a, b) = (self.image[i], self.image[j]);
-        [s[0] - b[0] + a[0], s[1] - b[1] + a[1], s[2] - b[2] + a[2]]
     }
 
     /// Bytes held by the per-point arrays.

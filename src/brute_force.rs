@@ -1,7 +1,7 @@
 //! All pairs and all periodic images: the oracle the other searches are tested against.
 
 use crate::binning::Binning;
-use crate::kernel::{norm2, pair_vector, PairSink};
+use crate::kernel::{input_shift, norm2, pair_vector, PairSink};
 use std::ops::ControlFlow;
 
 /// Every (i, j, S) with i < j, and (i, i, S) for S > 0 in lexicographic order, over every
@@ -30,7 +30,7 @@ pub(crate) fn search_all_pairs<S: PairSink>(binning: &Binning, sink: &mut S) -> 
                         let r = pair_vector(xi, binning.wrapped[j], v);
                         let d2 = norm2(r);
                         if binning.accepts(d2) {
-                            sink.pair(i as u32, j as u32, binning.input_shift(i, j, s), r, d2)?;
+                            sink.pair(i as u32, j as u32, input_shift(&binning.image, i, j, s), r, d2)?;
                         }
                     }
                 }

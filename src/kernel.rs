@@ -33,6 +33,9 @@ pub(crate) struct SortedPoints {
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     pub z: Vec<f64>,
+    /// Whole cell vectors removed from each sorted point (empty when no axis is periodic):
+    /// kept in sorted order so that the shift of an accepted pair needs no random access.
+    pub image: Vec<[i32; 3]>,
 }
 
 impl SortedPoints {
@@ -51,6 +54,7 @@ impl SortedPoints {
         resize_exact(&mut self.x, n, 0.0);
         resize_exact(&mut self.y, n, 0.0);
         resize_exact(&mut self.z, n, 0.0);
+        resize_exact(&mut self.image, if binning.image.is_empty() { 0 } else { n }, [0; 3]);
         // Fill each leaf in input order, using `start[c]` as the cursor and restoring it after.
         for (i, &c) in cell.iter().enumerate() {
             let slot = self.start[c as usize] as usize;
@@ -60,6 +64,9 @@ impl SortedPoints {
             self.x[slot] = p[0];
             self.y[slot] = p[1];
             self.z[slot] = p[2];
+            if !self.image.is_empty() {
+                self.image[slot] = binning.image[i];
+            }
         }
         for c in (1..=cells).rev() {
             self.start[c] = self.start[c - 1];
@@ -79,8 +86,19 @@ impl SortedPoints {
 
     /// Bytes of the per-point arrays (the `start` array is counted with the cells).
     pub fn point_bytes(&self) -> usize {
-        vec_bytes(&self.order) + vec_bytes(&self.x) + vec_bytes(&self.y) + vec_bytes(&self.z)
+        vec_bytes(&self.order) + vec_bytes(&self.x) + vec_bytes(&self.y) + vec_bytes(&self.z) + vec_bytes(&self.image)
     }
+}
+
+/// The shift of the input positions for a pair found with leaf-level shift `s` between the
+/// wrapped points in slots a and b of `image`: x = x' + image . rows, so S = s - image_b + image_a.
+#[inline(always)]
+pub(crate) fn input_shift(image: &[[i32; 3]], a: usize, b: usize, s: [i32; 3]) -> [i32; 3] {
+    if image.is_empty() {
+        return s;
+    }
+    let (ia, ib) = (image[a], image[b]);
+    [s[0] - ib[0] + ia[0], s[1] - ib[1] + ia[1], s[2] - ib[2] + ia[2]]
 }
 
 /// Resizes without the doubling slack of `Vec::resize`, so that reported bytes are what the
@@ -110,60 +128,166 @@ pub(crate) trait LeafSet: Sync {
     ) -> ControlFlow<()>;
 }
 
+/// The points of a leaf's half-stencil neighbours gathered in one contiguous run, each with
+/// its leaf-level shift: every point of the leaf is then tested against one long run (a
+/// vectorised loop) instead of a dozen short ones.
+#[derive(Debug, Default)]
+pub(crate) struct Candidates {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    /// The shift vector of each candidate, added after the difference: (x_j - x_i) + v.
+    vx: Vec<f64>,
+    vy: Vec<f64>,
+    vz: Vec<f64>,
+    slot: Vec<u32>,
+    shift: Vec<[i32; 3]>,
+}
+
+impl Candidates {
+    fn clear(&mut self) {
+        for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.vx, &mut self.vy, &mut self.vz] {
+            v.clear();
+        }
+        self.slot.clear();
+        self.shift.clear();
+    }
+
+    fn extend(&mut self, sorted: &SortedPoints, run: Range<usize>, shift: [i32; 3], v: [f64; 3]) {
+        self.x.extend_from_slice(&sorted.x[run.clone()]);
+        self.y.extend_from_slice(&sorted.y[run.clone()]);
+        self.z.extend_from_slice(&sorted.z[run.clone()]);
+        let n = run.len();
+        self.vx.extend(std::iter::repeat_n(v[0], n));
+        self.vy.extend(std::iter::repeat_n(v[1], n));
+        self.vz.extend(std::iter::repeat_n(v[2], n));
+        self.slot.extend(run.map(|s| s as u32));
+        self.shift.extend(std::iter::repeat_n(shift, n));
+    }
+
+    pub fn bytes(&self) -> usize {
+        [&self.x, &self.y, &self.z, &self.vx, &self.vy, &self.vz].iter().map(|v| vec_bytes(v)).sum::<usize>()
+            + vec_bytes(&self.slot)
+            + vec_bytes(&self.shift)
+    }
+}
+
 /// Tests the leaves in `leaves` against themselves and their half-stencil neighbours.
 pub(crate) fn search_leaves<L: LeafSet + ?Sized, S: PairSink>(
     binning: &Binning,
     set: &L,
     leaves: Range<usize>,
+    candidates: &mut Candidates,
     sink: &mut S,
 ) -> ControlFlow<()> {
     let sorted = set.sorted();
     let frame = binning.frame();
+    let limit = binning.squared_limit();
+    let mut scratch = Scratch { d2: [0.0; BLOCK], hits: [0; BLOCK] };
     for a in leaves {
         let ra = sorted.range(a);
         if ra.is_empty() {
             continue;
         }
-        // The leaf against itself, i < j.
-        for si in ra.clone() {
-            let xi = sorted.point(si);
-            for sj in si + 1..ra.end {
-                let r = pair_vector(xi, sorted.point(sj), [0.0; 3]);
-                test(binning, sorted, si, sj, [0; 3], r, sink)?;
-            }
-        }
-        set.for_each_half_neighbor(binning, a, |b, shift| {
-            let rb = sorted.range(b as usize);
-            let v = frame.shift_vector(shift);
-            // A leaf may be its own periodic image: then i = j is a pair too.
-            for si in ra.clone() {
-                let xi = sorted.point(si);
-                for sj in rb.clone() {
-                    let r = pair_vector(xi, sorted.point(sj), v);
-                    test(binning, sorted, si, sj, shift, r, sink)?;
-                }
-            }
+        candidates.clear();
+        let _ = set.for_each_half_neighbor(binning, a, |b, shift| {
+            candidates.extend(sorted, sorted.range(b as usize), shift, frame.shift_vector(shift));
             ControlFlow::Continue(())
-        })?;
+        });
+        for si in ra.clone() {
+            // The leaf against itself, i < j; then against its neighbours (a leaf may be its own
+            // periodic image: then i = j is a pair too).
+            self_run(sorted, si, si + 1..ra.end, limit, &mut scratch, sink)?;
+            point_against_candidates(sorted, si, candidates, limit, &mut scratch, sink)?;
+        }
     }
     ControlFlow::Continue(())
 }
 
+/// Candidates tested per block: squared distances first (a loop the compiler vectorises),
+/// then the accepted ones are gathered without branches and handed to the sink.
+const BLOCK: usize = 64;
+
+/// Per-block buffers, reused across calls (zeroing them per point would cost more than the
+/// distance tests).
+struct Scratch {
+    d2: [f64; BLOCK],
+    hits: [u32; BLOCK],
+}
+
+/// Sorted point `si` against the later points `run` of its own leaf, unshifted.
 #[inline(always)]
-fn test<S: PairSink>(
-    binning: &Binning,
+fn self_run<S: PairSink>(
     sorted: &SortedPoints,
     si: usize,
-    sj: usize,
-    shift: [i32; 3],
-    r: [f64; 3],
+    run: Range<usize>,
+    limit: f64,
+    scratch: &mut Scratch,
     sink: &mut S,
 ) -> ControlFlow<()> {
-    let d2 = norm2(r);
-    if binning.accepts(d2) {
-        let (i, j) = (sorted.order[si], sorted.order[sj]);
-        sink.pair(i, j, binning.input_shift(i as usize, j as usize, shift), r, d2)
-    } else {
-        ControlFlow::Continue(())
+    let xi = sorted.point(si);
+    let Scratch { d2, hits } = scratch;
+    let mut start = run.start;
+    while start < run.end {
+        let end = (start + BLOCK).min(run.end);
+        let (xs, ys, zs) = (&sorted.x[start..end], &sorted.y[start..end], &sorted.z[start..end]);
+        for (k, d) in d2[..end - start].iter_mut().enumerate() {
+            *d = norm2(pair_vector(xi, [xs[k], ys[k], zs[k]], [0.0; 3]));
+        }
+        let n = gather_hits(&d2[..end - start], limit, hits);
+        for &k in &hits[..n] {
+            let sj = start + k as usize;
+            let r = pair_vector(xi, sorted.point(sj), [0.0; 3]);
+            let (i, j) = (sorted.order[si], sorted.order[sj]);
+            sink.pair(i, j, input_shift(&sorted.image, si, sj, [0; 3]), r, d2[k as usize])?;
+        }
+        start = end;
     }
+    ControlFlow::Continue(())
+}
+
+/// Sorted point `si` against the gathered neighbour candidates.
+#[inline(always)]
+fn point_against_candidates<S: PairSink>(
+    sorted: &SortedPoints,
+    si: usize,
+    c: &Candidates,
+    limit: f64,
+    scratch: &mut Scratch,
+    sink: &mut S,
+) -> ControlFlow<()> {
+    let xi = sorted.point(si);
+    let Scratch { d2, hits } = scratch;
+    let total = c.x.len();
+    let mut start = 0;
+    while start < total {
+        let end = (start + BLOCK).min(total);
+        let range = start..end;
+        let (xs, ys, zs) = (&c.x[range.clone()], &c.y[range.clone()], &c.z[range.clone()]);
+        let (vx, vy, vz) = (&c.vx[range.clone()], &c.vy[range.clone()], &c.vz[range]);
+        for (k, d) in d2[..end - start].iter_mut().enumerate() {
+            *d = norm2(pair_vector(xi, [xs[k], ys[k], zs[k]], [vx[k], vy[k], vz[k]]));
+        }
+        let n = gather_hits(&d2[..end - start], limit, hits);
+        for &k in &hits[..n] {
+            let m = start + k as usize;
+            let r = pair_vector(xi, [c.x[m], c.y[m], c.z[m]], [c.vx[m], c.vy[m], c.vz[m]]);
+            let sj = c.slot[m] as usize;
+            let (i, j) = (sorted.order[si], sorted.order[sj]);
+            sink.pair(i, j, input_shift(&sorted.image, si, sj, c.shift[m]), r, d2[k as usize])?;
+        }
+        start = end;
+    }
+    ControlFlow::Continue(())
+}
+
+/// Indices of the squared distances within the limit, gathered without branches.
+#[inline(always)]
+fn gather_hits(d2: &[f64], limit: f64, hits: &mut [u32; BLOCK]) -> usize {
+    let mut n = 0;
+    for (k, &d) in d2.iter().enumerate() {
+        hits[n & (BLOCK - 1)] = k as u32;
+        n += (d <= limit) as usize;
+    }
+    n
 }

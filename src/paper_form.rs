@@ -6,7 +6,7 @@
 //! exactly once, when its later point is inserted.
 
 use crate::binning::Binning;
-use crate::kernel::{norm2, pair_vector, resize_exact, PairSink};
+use crate::kernel::{input_shift, norm2, pair_vector, resize_exact, PairSink};
 use crate::memory::vec_bytes;
 use crate::octree::{LeafPath, Octree, EMPTY};
 use std::ops::ControlFlow;
@@ -126,7 +126,7 @@ fn visit<S: PairSink>(
 ) -> ControlFlow<()> {
     let d2 = norm2(r);
     if binning.accepts(d2) {
-        sink.pair(i as u32, j as u32, binning.input_shift(i, j, shift), r, d2)
+        sink.pair(i as u32, j as u32, input_shift(&binning.image, i, j, shift), r, d2)
     } else {
         ControlFlow::Continue(())
     }

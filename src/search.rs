@@ -4,7 +4,7 @@ use crate::binning::Binning;
 use crate::brute_force::search_all_pairs;
 use crate::error::Error;
 use crate::grid::{grid_cells, Grid, GridChains};
-use crate::kernel::{search_leaves, LeafSet, PairSink};
+use crate::kernel::{search_leaves, Candidates, LeafSet, PairSink};
 use crate::list::{NeighborList, Pair, PairBuffers, VisitorSink, Wanted};
 use crate::memory::vec_bytes;
 use crate::octree::{Octree, OctreeLeaves};
@@ -45,6 +45,8 @@ pub struct NeighborSearch {
     grid_chains: GridChains,
     next: Vec<u32>,
     chunks: Vec<PairBuffers>,
+    /// Candidate runs, one per chunk (the first also serves the sequential searches).
+    candidates: Vec<Candidates>,
     list: NeighborList,
     pool: Option<(usize, rayon::ThreadPool)>,
 }
@@ -198,6 +200,9 @@ impl NeighborSearch {
         sink: &mut S,
     ) -> ControlFlow<()> {
         let b = &self.binning;
+        if self.candidates.is_empty() && traversal == Traversal::LeafPairs {
+            self.candidates.push(Candidates::default());
+        }
         match (algorithm, traversal) {
             // `prepare` has resolved AUTO already.
             (Algorithm::BruteForce, _) | (Algorithm::Auto, _) => search_all_pairs(b, sink),
@@ -211,11 +216,11 @@ impl NeighborSearch {
             }
             (Algorithm::Octree, Traversal::LeafPairs) => {
                 self.octree.build(b);
-                search_leaves(b, &self.octree, 0..self.octree.leaves(), sink)
+                search_leaves(b, &self.octree, 0..self.octree.leaves(), &mut self.candidates[0], sink)
             }
             (Algorithm::Grid, Traversal::LeafPairs) => {
                 self.grid.build(b, cells);
-                search_leaves(b, &self.grid, 0..self.grid.leaves(), sink)
+                search_leaves(b, &self.grid, 0..self.grid.leaves(), &mut self.candidates[0], sink)
             }
         }
     }
@@ -230,20 +235,29 @@ impl NeighborSearch {
         let binning = &self.binning;
         let out = &mut self.list.buffers;
         let points = binning.wrapped.len();
+        if self.candidates.is_empty() {
+            self.candidates.push(Candidates::default());
+        }
         if threads == 1 || points < 2 * POINTS_PER_CHUNK {
-            set.search_into(binning, 0..set.leaf_count(), out);
-            return 0;
+            set.search_into(binning, 0..set.leaf_count(), &mut self.candidates[0], out);
+            return vec_bytes(&self.candidates) + self.candidates[0].bytes();
         }
         let ranges = chunk_ranges(set.sorted_start(), points);
         if self.chunks.len() < ranges.len() {
             self.chunks.resize_with(ranges.len(), PairBuffers::default);
         }
+        if self.candidates.len() < ranges.len() {
+            self.candidates.resize_with(ranges.len(), Candidates::default);
+        }
         let chunks = &mut self.chunks[..ranges.len()];
+        let candidates = &mut self.candidates[..ranges.len()];
         let mut work = || {
-            chunks.par_iter_mut().zip(ranges.par_iter()).for_each(|(buffer, range)| {
-                buffer.reset(wanted);
-                set.search_into(binning, range.clone(), buffer);
-            })
+            chunks.par_iter_mut().zip(candidates.par_iter_mut()).zip(ranges.par_iter()).for_each(
+                |((buffer, candidates), range)| {
+                    buffer.reset(wanted);
+                    set.search_into(binning, range.clone(), candidates, buffer);
+                },
+            )
         };
         if threads == rayon::current_num_threads() {
             work();
@@ -258,7 +272,10 @@ impl NeighborSearch {
         for c in chunks.iter() {
             out.append(c);
         }
-        self.chunks.iter().map(PairBuffers::bytes).sum::<usize>() + vec_bytes(&self.chunks)
+        self.chunks.iter().map(PairBuffers::bytes).sum::<usize>()
+            + vec_bytes(&self.chunks)
+            + self.candidates.iter().map(Candidates::bytes).sum::<usize>()
+            + vec_bytes(&self.candidates)
     }
 
     /// (cell_bytes, bytes of the structure and its per-point arrays) of the search that ran.
@@ -289,7 +306,7 @@ enum Set {
 trait LeafSetDyn: Sync {
     fn sorted_start(&self) -> &[u32];
     fn leaf_count(&self) -> usize;
-    fn search_into(&self, binning: &Binning, leaves: Range<usize>, out: &mut PairBuffers);
+    fn search_into(&self, binning: &Binning, leaves: Range<usize>, candidates: &mut Candidates, out: &mut PairBuffers);
 }
 
 impl<L: LeafSet> LeafSetDyn for L {
@@ -299,8 +316,8 @@ impl<L: LeafSet> LeafSetDyn for L {
     fn leaf_count(&self) -> usize {
         self.leaves()
     }
-    fn search_into(&self, binning: &Binning, leaves: Range<usize>, out: &mut PairBuffers) {
-        let _ = search_leaves(binning, self, leaves, out);
+    fn search_into(&self, binning: &Binning, leaves: Range<usize>, candidates: &mut Candidates, out: &mut PairBuffers) {
+        let _ = search_leaves(binning, self, leaves, candidates, out);
     }
 }
 
