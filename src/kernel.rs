@@ -128,9 +128,9 @@ pub(crate) trait LeafSet: Sync {
     ) -> ControlFlow<()>;
 }
 
-/// The points of a leaf's half-stencil neighbours gathered in one contiguous run, each with
-/// its leaf-level shift: every point of the leaf is then tested against one long run (a
-/// vectorised loop) instead of a dozen short ones.
+/// The points of a leaf and of its half-stencil neighbours gathered in one contiguous run,
+/// each with its leaf-level shift: every point of the leaf is then tested against one long run
+/// (a vectorised loop) instead of a dozen short ones.
 #[derive(Debug, Default)]
 pub(crate) struct Candidates {
     x: Vec<f64>,
@@ -189,16 +189,18 @@ pub(crate) fn search_leaves<L: LeafSet + ?Sized, S: PairSink>(
         if ra.is_empty() {
             continue;
         }
+        // The leaf's own points first (unshifted), then its neighbours' (a leaf may be its own
+        // periodic image: then i = j is a pair too).
         candidates.clear();
+        candidates.extend(sorted, ra.clone(), [0; 3], [0.0; 3]);
         let _ = set.for_each_half_neighbor(binning, a, |b, shift| {
             candidates.extend(sorted, sorted.range(b as usize), shift, frame.shift_vector(shift));
             ControlFlow::Continue(())
         });
         for si in ra.clone() {
-            // The leaf against itself, i < j; then against its neighbours (a leaf may be its own
-            // periodic image: then i = j is a pair too).
-            self_run(sorted, si, si + 1..ra.end, limit, &mut scratch, sink)?;
-            point_against_candidates(sorted, si, candidates, limit, &mut scratch, sink)?;
+            // Within the leaf only the later points: i < j.
+            let first = si - ra.start + 1;
+            point_against_candidates(sorted, si, candidates, first, limit, &mut scratch, sink)?;
         }
     }
     ControlFlow::Continue(())
@@ -215,43 +217,13 @@ struct Scratch {
     hits: [u32; BLOCK],
 }
 
-/// Sorted point `si` against the later points `run` of its own leaf, unshifted.
-#[inline(always)]
-fn self_run<S: PairSink>(
-    sorted: &SortedPoints,
-    si: usize,
-    run: Range<usize>,
-    limit: f64,
-    scratch: &mut Scratch,
-    sink: &mut S,
-) -> ControlFlow<()> {
-    let xi = sorted.point(si);
-    let Scratch { d2, hits } = scratch;
-    let mut start = run.start;
-    while start < run.end {
-        let end = (start + BLOCK).min(run.end);
-        let (xs, ys, zs) = (&sorted.x[start..end], &sorted.y[start..end], &sorted.z[start..end]);
-        for (k, d) in d2[..end - start].iter_mut().enumerate() {
-            *d = norm2(pair_vector(xi, [xs[k], ys[k], zs[k]], [0.0; 3]));
-        }
-        let n = gather_hits(&d2[..end - start], limit, hits);
-        for &k in &hits[..n] {
-            let sj = start + k as usize;
-            let r = pair_vector(xi, sorted.point(sj), [0.0; 3]);
-            let (i, j) = (sorted.order[si], sorted.order[sj]);
-            sink.pair(i, j, input_shift(&sorted.image, si, sj, [0; 3]), r, d2[k as usize])?;
-        }
-        start = end;
-    }
-    ControlFlow::Continue(())
-}
-
-/// Sorted point `si` against the gathered neighbour candidates.
+/// Sorted point `si` against the gathered candidates from index `first` on.
 #[inline(always)]
 fn point_against_candidates<S: PairSink>(
     sorted: &SortedPoints,
     si: usize,
     c: &Candidates,
+    first: usize,
     limit: f64,
     scratch: &mut Scratch,
     sink: &mut S,
@@ -259,7 +231,7 @@ fn point_against_candidates<S: PairSink>(
     let xi = sorted.point(si);
     let Scratch { d2, hits } = scratch;
     let total = c.x.len();
-    let mut start = 0;
+    let mut start = first;
     while start < total {
         let end = (start + BLOCK).min(total);
         let range = start..end;
