@@ -172,12 +172,24 @@ def run_ase(x, cell, pbc, cutoff):
 
 # ---------------------------------------------------------------- LAMMPS
 def run_lammps(x, cell, pbc, cutoff, full):
+    """LAMMPS's own list with its default bins (half the cutoff); when LAMMPS refuses a huge
+    box for too many bins, again with bins of 10 cutoffs, said so in the note."""
+    result = run_lammps_binned(x, cell, pbc, cutoff, full, None)
+    if result[0] != "ok" and "Too many neighbor bins" in result[1]:
+        retry = run_lammps_binned(x, cell, pbc, cutoff, full, 10 * cutoff)
+        if retry[0] == "ok":
+            return ("ok", retry[1], retry[2], f"LAMMPS refused its default bins ({result[1]}); bins of {10 * cutoff}")
+        return result
+    return result
+
+
+def run_lammps_binned(x, cell, pbc, cutoff, full, binsize):
     """LAMMPS's own neighbour list in a child process: Debian's LAMMPS is built without C++
     exceptions, so an error of LAMMPS ends the process; its screen output says why."""
     import tempfile
 
     screen = tempfile.NamedTemporaryFile(suffix=".lammps.txt", delete=False).name
-    result, code = in_child(_lammps_worker, (x, cell, pbc, cutoff, full, screen))
+    result, code = in_child(_lammps_worker, (x, cell, pbc, cutoff, full, binsize, screen))
     if result is None:
         text = Path(screen).read_text(errors="replace") if Path(screen).exists() else ""
         errors = [line for line in text.splitlines() if "ERROR" in line]
@@ -186,11 +198,11 @@ def run_lammps(x, cell, pbc, cutoff, full):
     return result
 
 
-def _lammps_worker(x, cell, pbc, cutoff, full, screen, queue):
-    queue.put(_lammps_list(x, cell, pbc, cutoff, full, screen))
+def _lammps_worker(x, cell, pbc, cutoff, full, binsize, screen, queue):
+    queue.put(_lammps_list(x, cell, pbc, cutoff, full, binsize, screen))
 
 
-def _lammps_list(x, cell, pbc, cutoff, full, screen):
+def _lammps_list(x, cell, pbc, cutoff, full, binsize, screen):
     """LAMMPS's own neighbour list of pair style zero, ghosts mapped back to (owner, shift)."""
     sys.path.append("/usr/lib/python3/dist-packages")  # Debian's lammps module, after our numpy
     try:
@@ -225,7 +237,7 @@ def _lammps_list(x, cell, pbc, cutoff, full, screen):
             pair_coeff * *
             compute full all coord/atom cutoff {cutoff}
             neighbor 0.0 bin
-            neigh_modify every 1 delay 0 check no
+            neigh_modify every 1 delay 0 check no {f"binsize {binsize}" if binsize else ""}
             comm_modify cutoff {cutoff + 1.0}
         """)
         n = len(x)
@@ -303,16 +315,26 @@ def main():
         lammps_half = None
         for full in (False, True):
             label = "full" if full else "half"
-            status, result, *moved = run_lammps(x, cell, pbc, cutoff, full)
+            status, result, *extra_info = run_lammps(x, cell, pbc, cutoff, full)
+            moved = extra_info[:1]
+            binned = extra_info[1] if len(extra_info) > 1 else ""
             if status == "ok" and not full:
                 lammps_half = set(result)
             for algorithm in ALGORITHMS:
                 if status != "ok":
                     rows.append((name, len(x), "LAMMPS", algorithm, label, None, result))
                     continue
-                keys, (_, _, _, od, _) = octocell_keys(x, cell, pbc, cutoff, algorithm, full, True)
+                try:
+                    keys, (_, _, _, od, _) = octocell_keys(x, cell, pbc, cutoff, algorithm, full, True)
+                except ValueError as e:
+                    # The dense grid's documented limit (2^28 cells); anything else is a failure.
+                    if algorithm != "grid" or "dense grid would need" not in str(e):
+                        raise
+                    rows.append((name, len(x), "LAMMPS", algorithm, label, None, f"octocell's GRID refuses: {e}"))
+                    continue
                 missing, extra, duplicates = compare(result, keys)
                 note = f"{len(result)} pairs" + (f"; LAMMPS rounded positions by {moved[0]:.0e}" if moved[0] else "")
+                note += f"; {binned}" if binned else ""
                 if full and extra and lammps_half is not None:
                     # LAMMPS's full (occasional) list drops some pairs lying exactly at r = cutoff
                     # that its own half list holds: count those apart, they are not ours.
@@ -342,8 +364,9 @@ def main():
         cutoffs = {name: c for name, _, c in SYSTEMS}
         for name, n, ref, algorithm, label, counts, note in rows:
             if counts is None:
+                who = "" if note.startswith("octocell") else f"{ref} cannot: "
                 f.write(f"| {name} | {n} | {cutoffs[name]} | {ref} | {algorithm} | {label} | - | - | - | "
-                        f"{ref} cannot: {note} |\n")
+                        f"{who}{note} |\n")
             else:
                 f.write(f"| {name} | {n} | {cutoffs[name]} | {ref} | {algorithm} | {label} | {counts[0]} | "
                         f"{counts[1]} | {counts[2]} | {note} |\n")
