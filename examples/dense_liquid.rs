@@ -1,14 +1,13 @@
-//! Times one search of a dense Lennard-Jones liquid (32,768 particles, density 0.8442, cutoff
-//! 2.5, periodic cube, half list with shifts) with each algorithm, 1 and 2 threads.
+//! Times one search of a dense Lennard-Jones liquid (32,000 particles on a jittered fcc
+//! lattice, density 0.8442, cutoff 2.5, periodic cube, half list with shifts) with the octree
+//! and the grid, 1 and 2 threads: the median of 7 searches each.
 //!
 //! cargo run --release --example dense_liquid
 use octocell::{Algorithm, NeighborSearch, Options, SimulationBox};
 use std::time::Instant;
 
 fn main() {
-    let k = 16; // 4 k^3 = 16,384... use 32,768 below
-    let _ = k;
-    let cells = 20usize; // fcc: 4 * 20^3 = 32,000
+    let cells = 20usize; // fcc: 4 * 20^3 = 32,000 sites
     let a = (4.0f64 / 0.8442).cbrt();
     let side = cells as f64 * a;
     let mut s = 1u64;
