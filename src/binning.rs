@@ -185,11 +185,7 @@ impl Binning {
     /// Whether a squared distance passes the cutoff test.
     #[inline(always)]
     pub fn accepts(&self, d2: f64) -> bool {
-        if self.inclusive {
-            d2 <= self.cutoff2
-        } else {
-            d2 < self.cutoff2
-        }
+        d2 <= self.squared_limit()
     }
 
     /// Bytes held by the per-point arrays.

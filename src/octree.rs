@@ -179,12 +179,6 @@ impl Octree {
     pub fn bytes(&self) -> usize {
         vec_bytes(&self.nodes)
     }
-
-    /// Inner nodes in the tree.
-    #[allow(dead_code)]
-    pub fn node_count(&self) -> usize {
-        self.nodes.len()
-    }
 }
 
 /// The octree with points sorted by leaf in Morton order, for the leaf-pair traversal.

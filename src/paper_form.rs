@@ -7,7 +7,6 @@
 
 use crate::binning::Binning;
 use crate::kernel::{input_shift, norm2, pair_vector, resize_exact, PairSink};
-use crate::memory::vec_bytes;
 use crate::octree::{LeafPath, Octree, EMPTY};
 use std::ops::ControlFlow;
 
@@ -130,9 +129,4 @@ fn visit<S: PairSink>(
     } else {
         ControlFlow::Continue(())
     }
-}
-
-/// Bytes of the `next` chain array.
-pub(crate) fn next_bytes(next: &Vec<u32>) -> usize {
-    vec_bytes(next)
 }

@@ -9,7 +9,7 @@ use crate::list::{NeighborList, Pair, PairBuffers, VisitorSink, Wanted};
 use crate::memory::vec_bytes;
 use crate::octree::{Octree, OctreeLeaves};
 use crate::options::{Algorithm, Options, Traversal};
-use crate::paper_form::{next_bytes, search_per_particle};
+use crate::paper_form::search_per_particle;
 use crate::simulation_box::SimulationBox;
 use rayon::prelude::*;
 use std::ops::{ControlFlow, Range};
@@ -285,11 +285,11 @@ impl NeighborSearch {
             (Algorithm::Grid, Traversal::LeafPairs) => (self.grid.cell_bytes(), self.grid.search_bytes()),
             (Algorithm::Octree, Traversal::PerParticle) => {
                 let cells = self.tree_chains.bytes();
-                (cells, cells + next_bytes(&self.next))
+                (cells, cells + vec_bytes(&self.next))
             }
             (Algorithm::Grid, Traversal::PerParticle) => {
                 let cells = self.grid_chains.bytes();
-                (cells, cells + next_bytes(&self.next))
+                (cells, cells + vec_bytes(&self.next))
             }
             _ => (0, 0),
         }
