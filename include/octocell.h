@@ -102,6 +102,10 @@ typedef enum octocell_status {
    * An internal error (a caught panic): please report it.
    */
   OCTOCELL_INTERNAL_ERROR = 12,
+  /**
+   * The Verlet skin is NaN, infinite or negative.
+   */
+  OCTOCELL_INVALID_SKIN = 13,
 } octocell_status;
 
 /**
@@ -145,6 +149,16 @@ typedef struct octocell_options {
    * Default OCTOCELL_LEAF_PAIRS.
    */
   enum octocell_traversal traversal;
+  /**
+   * Verlet skin, default 0 (every call searches afresh). With a skin > 0, a list passed to
+   * `octocell_neighbors` again keeps candidate pairs found at cutoff + skin and, while the
+   * two largest displacements since they were found add up to at most the skin, only
+   * filters them at the cutoff: every call still returns exactly the pairs within the
+   * cutoff at the positions given. A different box, point count, cutoff, skin, algorithm
+   * or traversal forces a new search, and so does wrapping a point into the box (positions
+   * are compared as given). `octocell_rebuild_count` tells how many searches ran.
+   */
+  double skin;
 } octocell_options;
 
 /**
@@ -235,9 +249,17 @@ enum octocell_status octocell_neighbors(const double *points,
                                         struct octocell_neighbor_list *list);
 
 /**
+ * Number of cell searches `list` has run since it was zeroed: one per successful
+ * `octocell_neighbors` call without a skin, one per rebuild of the Verlet candidates with one.
+ * 0 for NULL or a zeroed list.
+ */
+uint64_t octocell_rebuild_count(const struct octocell_neighbor_list *list);
+
+/**
  * Calls `callback` for every pair closer than the cutoff without storing a list (both
  * orientations when `options->full`), on the calling thread. Arguments as for
- * `octocell_neighbors`; the `return_*` and `n_threads` options are ignored. `user_data` is
+ * `octocell_neighbors`; the `return_*`, `n_threads` and `skin` options are ignored (there is
+ * no state kept between calls). `user_data` is
  * passed through untouched. Returns OCTOCELL_OK (also when the callback stopped the search) or
  * a failure status, in which case the callback was never called.
  */

@@ -24,6 +24,8 @@ pub enum Error {
     },
     /// The cutoff is NaN, infinite, zero or negative.
     InvalidCutoff(f64),
+    /// The Verlet skin is NaN, infinite or negative.
+    InvalidSkin(f64),
     /// An entry of a periodic box row is NaN or infinite.
     NonFiniteBox {
         /// Row of the box (cell vector).
@@ -85,6 +87,9 @@ impl fmt::Display for Error {
             }
             Error::InvalidCutoff(c) => {
                 write!(f, "cutoff must be finite and positive, got {c}")
+            }
+            Error::InvalidSkin(s) => {
+                write!(f, "Verlet skin must be finite and at least 0, got {s}")
             }
             Error::NonFiniteBox { row } => {
                 write!(f, "periodic box row {row} has a non-finite entry")

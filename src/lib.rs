@@ -41,6 +41,7 @@ mod options;
 mod paper_form;
 mod search;
 mod simulation_box;
+mod verlet;
 
 pub use error::{Error, SINGULAR_BOX_TOLERANCE};
 pub use grid::GRID_CELL_LIMIT;

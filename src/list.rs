@@ -178,6 +178,7 @@ pub struct NeighborList {
     pub(crate) cell_bytes: usize,
     pub(crate) search_bytes: usize,
     pub(crate) algorithm: Algorithm,
+    pub(crate) rebuilt: bool,
 }
 
 impl NeighborList {
@@ -300,5 +301,17 @@ impl NeighborList {
     /// ```
     pub fn algorithm(&self) -> Algorithm {
         self.algorithm
+    }
+
+    /// Whether the call that made this list built cells (always without a Verlet skin; with
+    /// one, only when the candidates had to be rebuilt).
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let list = neighbor_list(&[[0.0; 3]], &SimulationBox::open(), &Options::new(1.0)).unwrap();
+    /// assert!(list.rebuilt());
+    /// ```
+    pub fn rebuilt(&self) -> bool {
+        self.rebuilt
     }
 }

@@ -73,10 +73,18 @@ pub struct Options {
     pub n_threads: usize,
     /// How the octree and the grid walk their cells.
     pub traversal: Traversal,
+    /// Verlet skin (default 0: every call searches afresh). With a skin > 0 a
+    /// [`NeighborSearch`](crate::NeighborSearch) builds its candidates at cutoff + skin and,
+    /// while the two largest displacements since that build add up to at most the skin, only
+    /// filters them at the cutoff: each call still returns exactly the pairs within the cutoff
+    /// at the positions given. A different box, point count, cutoff, skin, algorithm or
+    /// traversal forces a build. Displacements are measured on the positions as given, so a
+    /// caller that wraps a point into the box forces a build too.
+    pub skin: f64,
 }
 
 impl Options {
-    /// Defaults for a cutoff: half list, strict test, AUTO, shifts only, all cores.
+    /// Defaults for a cutoff: half list, strict test, AUTO, shifts only, all cores, no skin.
     ///
     /// ```
     /// let o = octocell::Options::new(3.0);
@@ -94,6 +102,7 @@ impl Options {
             return_vectors: false,
             n_threads: 0,
             traversal: Traversal::LeafPairs,
+            skin: 0.0,
         }
     }
 }

@@ -11,6 +11,7 @@ use crate::octree::{Octree, OctreeLeaves};
 use crate::options::{Algorithm, Options, Traversal};
 use crate::paper_form::search_per_particle;
 use crate::simulation_box::SimulationBox;
+use crate::verlet::Verlet;
 use rayon::prelude::*;
 use std::ops::{ControlFlow, Range};
 
@@ -21,6 +22,8 @@ const AUTO_GRID_CELLS_PER_POINT: f64 = 2.0;
 /// Points per parallel chunk of leaves (chunks do not depend on the thread count, so every
 /// thread count gives the same list in the same order).
 const POINTS_PER_CHUNK: usize = 4096;
+/// Verlet candidates per parallel chunk of the filter.
+const CANDIDATES_PER_CHUNK: usize = 1 << 16;
 
 /// A neighbour search that keeps its buffers between calls, so that a simulation calling it
 /// every step does not reallocate once sizes settle.
@@ -49,6 +52,8 @@ pub struct NeighborSearch {
     candidates: Vec<Candidates>,
     list: NeighborList,
     pool: Option<(usize, rayon::ThreadPool)>,
+    verlet: Verlet,
+    builds: u64,
 }
 
 impl NeighborSearch {
@@ -104,14 +109,112 @@ impl NeighborSearch {
         simbox: &SimulationBox,
         options: &Options,
     ) -> Result<&NeighborList, Error> {
+        if options.skin == 0.0 {
+            self.verlet = Verlet::default();
+            self.search_into_list(points, simbox, options)?;
+            self.builds += 1;
+            self.list.rebuilt = true;
+            return Ok(&self.list);
+        }
+        let rebuilt = self.build_candidates_if_needed(points, simbox, options)?;
+        let wanted = Wanted::of(options);
+        self.list.buffers.reset(wanted);
+        let threads = thread_count(options);
+        let verlet = &self.verlet;
+        let candidates = verlet.len();
+        let mut chunk_bytes = 0;
+        if threads == 1 || candidates < 2 * CANDIDATES_PER_CHUNK {
+            let _ = verlet.filter(points, options, 0..candidates, &mut self.list.buffers);
+        } else {
+            let ranges: Vec<Range<usize>> = (0..candidates)
+                .step_by(CANDIDATES_PER_CHUNK)
+                .map(|a| a..(a + CANDIDATES_PER_CHUNK).min(candidates))
+                .collect();
+            if self.chunks.len() < ranges.len() {
+                self.chunks.resize_with(ranges.len(), PairBuffers::default);
+            }
+            let chunks = &mut self.chunks[..ranges.len()];
+            in_pool(&mut self.pool, threads, || {
+                chunks.par_iter_mut().zip(ranges.par_iter()).for_each(|(buffer, range)| {
+                    buffer.reset(wanted);
+                    let _ = verlet.filter(points, options, range.clone(), buffer);
+                })
+            });
+            let out = &mut self.list.buffers;
+            out.reserve_exact(chunks.iter().map(|c| c.pairs.len()).sum());
+            for c in chunks.iter() {
+                out.append(c);
+            }
+            chunk_bytes = self.chunks.iter().map(PairBuffers::bytes).sum::<usize>() + vec_bytes(&self.chunks);
+        }
+        let build = &self.verlet.candidates;
+        self.list.cell_bytes = build.cell_bytes;
+        self.list.search_bytes = build.search_bytes + self.verlet.bytes() + chunk_bytes;
+        self.list.algorithm = build.algorithm;
+        self.list.rebuilt = rebuilt;
+        Ok(&self.list)
+    }
+
+    /// Number of times cells were built and searched: once per call without a skin, once per
+    /// rebuild of the Verlet candidates with one.
+    ///
+    /// ```
+    /// use octocell::{NeighborSearch, Options, SimulationBox};
+    /// let mut search = NeighborSearch::new();
+    /// let options = Options { skin: 0.5, ..Options::new(2.0) };
+    /// let mut points = vec![[0.0; 3], [1.0, 0.0, 0.0]];
+    /// for _ in 0..10 {
+    ///     search.compute(&points, &SimulationBox::open(), &options).unwrap();
+    ///     points[1][0] += 0.02; // 0.2 in all: within the skin
+    /// }
+    /// assert_eq!(search.builds(), 1);
+    /// ```
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+
+    /// Builds the Verlet candidates at cutoff + skin when the inputs call for it. Returns
+    /// whether it did. On error nothing the caller sees has changed.
+    fn build_candidates_if_needed(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+    ) -> Result<bool, Error> {
+        if !(options.skin.is_finite() && options.skin >= 0.0) {
+            return Err(Error::InvalidSkin(options.skin));
+        }
+        if !(options.cutoff.is_finite() && options.cutoff > 0.0) {
+            return Err(Error::InvalidCutoff(options.cutoff));
+        }
+        if !self.verlet.needs_rebuild(points, simbox, options)? {
+            return Ok(false);
+        }
+        // Search into the candidates' storage (reusing its buffers), keeping the caller's list.
+        std::mem::swap(&mut self.list, &mut self.verlet.candidates);
+        let result = self.search_into_list(points, simbox, &Verlet::build_options(options));
+        std::mem::swap(&mut self.list, &mut self.verlet.candidates);
+        if result.is_err() {
+            self.verlet.clear();
+        }
+        result?;
+        self.verlet.record(points, simbox, options);
+        self.builds += 1;
+        Ok(true)
+    }
+
+    /// A direct search at `options.cutoff` into `self.list`.
+    fn search_into_list(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+    ) -> Result<(), Error> {
         let (algorithm, cells) = self.prepare(points, simbox, options)?;
         // Nothing can fail from here on: the list is overwritten.
         let wanted = Wanted::of(options);
         self.list.buffers.reset(wanted);
-        let threads = match options.n_threads {
-            0 => rayon::current_num_threads(),
-            n => n,
-        };
+        let threads = thread_count(options);
         let mut chunk_bytes = 0;
         match (algorithm, options.traversal) {
             (Algorithm::Octree, Traversal::LeafPairs) => {
@@ -132,7 +235,7 @@ impl NeighborSearch {
         self.list.cell_bytes = cell_bytes;
         self.list.search_bytes = self.binning.bytes() + structure_bytes + chunk_bytes;
         self.list.algorithm = algorithm;
-        Ok(&self.list)
+        Ok(())
     }
 
     /// Calls `visit` for every pair closer than the cutoff without storing any list (the
@@ -167,8 +270,13 @@ impl NeighborSearch {
     where
         F: FnMut(Pair) -> ControlFlow<()>,
     {
-        let (algorithm, cells) = self.prepare(points, simbox, options)?;
         let mut sink = VisitorSink { full: options.full, visit };
+        if options.skin != 0.0 {
+            self.build_candidates_if_needed(points, simbox, options)?;
+            return Ok(self.verlet.filter(points, options, 0..self.verlet.len(), &mut sink));
+        }
+        let (algorithm, cells) = self.prepare(points, simbox, options)?;
+        self.builds += 1;
         Ok(self.run_sequential(algorithm, options.traversal, cells, &mut sink))
     }
 
@@ -251,23 +359,14 @@ impl NeighborSearch {
         }
         let chunks = &mut self.chunks[..ranges.len()];
         let candidates = &mut self.candidates[..ranges.len()];
-        let mut work = || {
+        in_pool(&mut self.pool, threads, || {
             chunks.par_iter_mut().zip(candidates.par_iter_mut()).zip(ranges.par_iter()).for_each(
                 |((buffer, candidates), range)| {
                     buffer.reset(wanted);
                     set.search_into(binning, range.clone(), candidates, buffer);
                 },
             )
-        };
-        if threads == rayon::current_num_threads() {
-            work();
-        } else {
-            if self.pool.as_ref().map(|(n, _)| *n) != Some(threads) {
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a thread pool");
-                self.pool = Some((threads, pool));
-            }
-            self.pool.as_ref().expect("just built").1.install(work);
-        }
+        });
         out.reserve_exact(chunks.iter().map(|c| c.pairs.len()).sum());
         for c in chunks.iter() {
             out.append(c);
@@ -294,6 +393,27 @@ impl NeighborSearch {
             _ => (0, 0),
         }
     }
+}
+
+/// The threads a call may use.
+fn thread_count(options: &Options) -> usize {
+    match options.n_threads {
+        0 => rayon::current_num_threads(),
+        n => n,
+    }
+}
+
+/// Runs `work` on rayon's global pool when it has `threads` threads, else on a pool of that
+/// size kept in `pool` for the next calls.
+fn in_pool(pool: &mut Option<(usize, rayon::ThreadPool)>, threads: usize, work: impl FnOnce() + Send) {
+    if threads == rayon::current_num_threads() {
+        return work();
+    }
+    if pool.as_ref().map(|(n, _)| *n) != Some(threads) {
+        let built = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a thread pool");
+        *pool = Some((threads, built));
+    }
+    pool.as_ref().expect("just built").1.install(work)
 }
 
 #[derive(Clone, Copy)]

@@ -42,6 +42,8 @@ pub enum octocell_status {
     OCTOCELL_INVALID_OPTION = 11,
     /// An internal error (a caught panic): please report it.
     OCTOCELL_INTERNAL_ERROR = 12,
+    /// The Verlet skin is NaN, infinite or negative.
+    OCTOCELL_INVALID_SKIN = 13,
 }
 
 /// Which search runs. All return the same pairs.
@@ -92,6 +94,14 @@ pub struct octocell_options {
     pub n_threads: u32,
     /// Default OCTOCELL_LEAF_PAIRS.
     pub traversal: octocell_traversal,
+    /// Verlet skin, default 0 (every call searches afresh). With a skin > 0, a list passed to
+    /// `octocell_neighbors` again keeps candidate pairs found at cutoff + skin and, while the
+    /// two largest displacements since they were found add up to at most the skin, only
+    /// filters them at the cutoff: every call still returns exactly the pairs within the
+    /// cutoff at the positions given. A different box, point count, cutoff, skin, algorithm
+    /// or traversal forces a new search, and so does wrapping a point into the box (positions
+    /// are compared as given). `octocell_rebuild_count` tells how many searches ran.
+    pub skin: f64,
 }
 
 /// A neighbour list. Zero-initialise before first use (`octocell_neighbor_list list = {0};`),
@@ -135,6 +145,7 @@ fn status_of(error: &Error) -> octocell_status {
     match error {
         Error::NonFinitePosition { .. } => OCTOCELL_NON_FINITE_POSITION,
         Error::InvalidCutoff(_) => OCTOCELL_INVALID_CUTOFF,
+        Error::InvalidSkin(_) => OCTOCELL_INVALID_SKIN,
         Error::NonFiniteBox { .. } => OCTOCELL_NON_FINITE_BOX,
         Error::SingularBox { .. } => OCTOCELL_SINGULAR_BOX,
         Error::TooManyPoints(_) => OCTOCELL_TOO_MANY_POINTS,
@@ -175,6 +186,7 @@ pub extern "C" fn octocell_options_default(cutoff: f64) -> octocell_options {
         return_vectors: false,
         n_threads: 0,
         traversal: octocell_traversal::OCTOCELL_LEAF_PAIRS,
+        skin: 0.0,
     }
 }
 
@@ -247,6 +259,7 @@ unsafe fn convert<'a>(
         return_vectors: o.return_vectors,
         n_threads: o.n_threads as usize,
         traversal,
+        skin: o.skin,
     };
     let points: &[[f64; 3]] =
         if n_points == 0 { &[] } else { std::slice::from_raw_parts(points as *const [f64; 3], n_points) };
@@ -310,6 +323,17 @@ pub unsafe extern "C" fn octocell_neighbors(
     })
 }
 
+/// Number of cell searches `list` has run since it was zeroed: one per successful
+/// `octocell_neighbors` call without a skin, one per rebuild of the Verlet candidates with one.
+/// 0 for NULL or a zeroed list.
+#[no_mangle]
+pub unsafe extern "C" fn octocell_rebuild_count(list: *const octocell_neighbor_list) -> u64 {
+    if list.is_null() || (*list).opaque.is_null() {
+        return 0;
+    }
+    (*((*list).opaque as *const NeighborSearch)).builds()
+}
+
 /// Called by `octocell_visit_pairs` for each pair: r_ij = x_j - x_i + shift . box is `vector`
 /// (3 doubles), `distance2` = |r_ij|^2; `shift` and `vector` are valid during the call only.
 /// Return 0 to go on, anything else to stop the search.
@@ -326,7 +350,8 @@ pub type octocell_pair_callback = Option<
 
 /// Calls `callback` for every pair closer than the cutoff without storing a list (both
 /// orientations when `options->full`), on the calling thread. Arguments as for
-/// `octocell_neighbors`; the `return_*` and `n_threads` options are ignored. `user_data` is
+/// `octocell_neighbors`; the `return_*`, `n_threads` and `skin` options are ignored (there is
+/// no state kept between calls). `user_data` is
 /// passed through untouched. Returns OCTOCELL_OK (also when the callback stopped the search) or
 /// a failure status, in which case the callback was never called.
 #[no_mangle]
@@ -347,6 +372,7 @@ pub unsafe extern "C" fn octocell_visit_pairs(
             Ok(v) => v,
             Err(status) => return status,
         };
+        let options = Options { skin: 0.0, ..options };
         let result = NeighborSearch::new().for_each_pair(points, &simbox, &options, |p| {
             let stop = callback(user_data, p.i, p.j, p.shift.as_ptr(), p.vector.as_ptr(), p.distance2);
             if stop == 0 {
@@ -413,6 +439,7 @@ pub extern "C" fn octocell_status_name(status: octocell_status) -> *const c_char
         OCTOCELL_TOO_MANY_IMAGES => b"OCTOCELL_TOO_MANY_IMAGES\0",
         OCTOCELL_INVALID_OPTION => b"OCTOCELL_INVALID_OPTION\0",
         OCTOCELL_INTERNAL_ERROR => b"OCTOCELL_INTERNAL_ERROR\0",
+        OCTOCELL_INVALID_SKIN => b"OCTOCELL_INVALID_SKIN\0",
     };
     name.as_ptr() as *const c_char
 }

@@ -33,6 +33,7 @@ class _Options(ctypes.Structure):
         ("return_vectors", ctypes.c_bool),
         ("n_threads", ctypes.c_uint32),
         ("traversal", ctypes.c_int),
+        ("skin", ctypes.c_double),
     ]
 
 
@@ -81,6 +82,8 @@ _lib.octocell_neighbors.argtypes = [
 _lib.octocell_neighbors.restype = ctypes.c_int
 _lib.octocell_neighbor_list_free.argtypes = [ctypes.POINTER(_List)]
 _lib.octocell_neighbor_list_free.restype = None
+_lib.octocell_rebuild_count.argtypes = [ctypes.POINTER(_List)]
+_lib.octocell_rebuild_count.restype = ctypes.c_uint64
 _lib.octocell_last_error.restype = ctypes.c_char_p
 _lib.octocell_version.restype = ctypes.c_char_p
 
@@ -122,7 +125,11 @@ class NeighborList:
     (1, [[0, 0, 0]])
     """
 
-    def __init__(self, cutoff, full=True, inclusive=False, algorithm="auto", n_threads=0, traversal="leaf_pairs"):
+    def __init__(self, cutoff, full=True, inclusive=False, algorithm="auto", n_threads=0, traversal="leaf_pairs",
+                 skin=0.0):
+        """`skin` > 0 makes a Verlet list: candidates found at cutoff + skin are reused (and
+        filtered at the cutoff, so every compute is exact) while the two largest displacements
+        since they were found add up to at most the skin; `rebuilds` counts the searches."""
         if algorithm not in ALGORITHMS:
             raise ValueError(f"algorithm must be one of {sorted(ALGORITHMS)}, got {algorithm!r}")
         if traversal not in TRAVERSALS:
@@ -133,9 +140,15 @@ class NeighborList:
         self.algorithm = algorithm
         self.traversal = traversal
         self.n_threads = int(n_threads)
+        self.skin = float(skin)
         self._list = _List()
         self.cell_bytes = 0
         self.search_bytes = 0
+
+    @property
+    def rebuilds(self):
+        """Searches run so far: one per compute without a skin, one per rebuild with one."""
+        return _lib.octocell_rebuild_count(ctypes.byref(self._list))
 
     def __del__(self):
         lib = globals().get("_lib")
@@ -159,6 +172,7 @@ class NeighborList:
         options.algorithm = ALGORITHMS[self.algorithm]
         options.traversal = TRAVERSALS[self.traversal]
         options.n_threads = self.n_threads
+        options.skin = self.skin
         options.return_shifts = "S" in quantities
         options.return_distances = "d" in quantities
         options.return_vectors = "D" in quantities

@@ -320,10 +320,53 @@ static void test_hard_cases(void) {
     octocell_neighbor_list_free(&list);
 }
 
+/* A Verlet list reused along a trajectory: exact at every step, fewer searches than steps,
+ * and a bad skin refused without touching the list. */
+static void test_verlet_skin(void) {
+    enum { N = 200, STEPS = 30, CAP = 20000 };
+    double x[3 * N], v[3 * N];
+    const double lengths[3] = {6.0, 6.0, 6.0};
+    const double box[9] = {6.0, 0, 0, 0, 6.0, 0, 0, 0, 6.0};
+    const bool periodic[3] = {true, false, true};
+    unsigned seed = 13u;
+    for (int n = 0; n < 3 * N; n++) {
+        x[n] = lcg(&seed) * 6.0;
+        v[n] = (lcg(&seed) - 0.5) * 0.04;
+    }
+    pair_key *want = malloc(CAP * sizeof *want);
+    pair_key *got = malloc(CAP * sizeof *got);
+    octocell_options o = octocell_options_default(1.2);
+    o.skin = 0.4;
+    octocell_neighbor_list list = {0};
+    CHECK(octocell_rebuild_count(&list) == 0 && octocell_rebuild_count(NULL) == 0);
+    for (int step = 0; step < STEPS; step++) {
+        CHECK(octocell_neighbors(x, N, box, periodic, &o, &list) == OCTOCELL_OK);
+        size_t n_want = brute_force(x, N, lengths, periodic, 1.2, false, want, CAP);
+        qsort(want, n_want, sizeof *want, key_cmp);
+        CHECK(list.length == n_want);
+        for (size_t p = 0; p < list.length && p < CAP; p++)
+            got[p] = canonical(list.pairs[2 * p], list.pairs[2 * p + 1], &list.shifts[3 * p]);
+        qsort(got, list.length, sizeof *got, key_cmp);
+        CHECK(list.length == n_want && memcmp(got, want, n_want * sizeof *got) == 0);
+        for (int n = 0; n < 3 * N; n++) x[n] += v[n];
+    }
+    uint64_t builds = octocell_rebuild_count(&list);
+    CHECK(builds >= 2 && builds < STEPS);
+    size_t length = list.length;
+    const uint32_t *pairs = list.pairs;
+    o.skin = -1.0;
+    CHECK(octocell_neighbors(x, N, box, periodic, &o, &list) == OCTOCELL_INVALID_SKIN);
+    CHECK(strstr(octocell_last_error(), "skin") != NULL);
+    CHECK(list.length == length && list.pairs == pairs && octocell_rebuild_count(&list) == builds);
+    octocell_neighbor_list_free(&list);
+    free(want);
+    free(got);
+}
+
 int main(void) {
     octocell_options d = octocell_options_default(2.5);
     CHECK(d.cutoff == 2.5 && !d.full && !d.inclusive && d.algorithm == OCTOCELL_AUTO);
-    CHECK(d.return_shifts && !d.return_distances && !d.return_vectors && d.n_threads == 0);
+    CHECK(d.return_shifts && !d.return_distances && !d.return_vectors && d.n_threads == 0 && d.skin == 0.0);
     CHECK(strlen(octocell_version()) > 0);
     test_against_brute_force();
     test_errors_leave_the_list_untouched();
@@ -331,6 +374,7 @@ int main(void) {
     test_hard_cases();
     test_visitor();
     test_threads_and_reuse();
+    test_verlet_skin();
     printf("capi: %d passed, %d failed\n", checks - failures, failures);
     return failures == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
 }

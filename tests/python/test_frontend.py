@@ -86,3 +86,20 @@ def test_empty_and_single_point():
     i, S = octocell.neighbor_list("iS", positions=np.zeros((1, 3)), cell=np.eye(3) * 0.9, pbc=True, cutoff=1.0)
     assert len(i) == 6 and sorted(map(tuple, S)) == sorted([(1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0),
                                                           (0, 0, 1), (0, 0, -1)])
+
+
+def test_verlet_skin_matches_ase_along_a_trajectory_with_fewer_searches():
+    x, cell = system(n=250, side=7.0, seed=4)
+    rng = np.random.default_rng(5)
+    velocity = (rng.random(x.shape) - 0.5) * 0.03
+    nl = octocell.NeighborList(cutoff=1.8, full=True, skin=0.5)
+    steps = 25
+    for _ in range(steps):
+        atoms = Atoms("Ar%d" % len(x), positions=x, cell=cell, pbc=[True, True, False])
+        want = set(zip(*[a if a.ndim == 1 else map(tuple, a) for a in ase_neighbor_list("ijS", atoms, 1.8)]))
+        i, j, S = nl.compute(x, cell, [True, True, False], "ijS")
+        assert set(zip(i, j, map(tuple, S))) == want and len(i) == len(want)
+        x = x + velocity
+    assert 2 <= nl.rebuilds < steps
+    with pytest.raises(ValueError, match="skin"):
+        octocell.NeighborList(cutoff=1.0, skin=-1.0).compute(x, cell, True)

@@ -1,0 +1,156 @@
+//! Verlet lists: candidates found once at cutoff + skin, then filtered at the cutoff on every
+//! call while no two points can have closed the skin since the build.
+//!
+//! Why it is exact: a pair within the cutoff now was within cutoff + d_i + d_j at the build,
+//! with d the displacements since then. The candidates hold every pair within cutoff + skin
+//! (tested inclusively), so they hold every pair within the cutoff for as long as the two
+//! largest displacements add up to at most the skin. The filter then applies the same cutoff
+//! test as a direct search to the current positions.
+
+use crate::error::Error;
+use crate::kernel::{norm2, pair_vector, PairSink};
+use crate::list::NeighborList;
+use crate::memory::vec_bytes;
+use crate::options::Options;
+use crate::simulation_box::{Frame, SimulationBox};
+use std::ops::{ControlFlow, Range};
+
+/// The skin is shortened by this times the coordinate scale before the displacement check, so
+/// that rounding in the distances (of order 1e-16 times the coordinates) cannot let a pair slip.
+const ROUNDING_MARGIN: f64 = 1e-12;
+
+/// The state kept between builds.
+#[derive(Debug, Default)]
+pub(crate) struct Verlet {
+    /// Half list with shifts of every pair within cutoff + skin at the build.
+    pub candidates: NeighborList,
+    /// Input positions at the build.
+    reference: Vec<[f64; 3]>,
+    /// What the candidates were built for; `None` before the first build.
+    built_for: Option<Built>,
+}
+
+#[derive(Debug, Clone)]
+struct Built {
+    simbox: SimulationBox,
+    frame: Frame,
+    options: Options,
+    /// Largest |coordinate| or box entry at the build.
+    scale: f64,
+}
+
+impl Verlet {
+    /// Whether the candidates must be rebuilt for these inputs. Checks every coordinate
+    /// (an error for NaN or infinity, as a direct search would give).
+    pub fn needs_rebuild(&self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) -> Result<bool, Error> {
+        let mut largest = [0.0f64; 2];
+        let same_input = match &self.built_for {
+            Some(b) => {
+                same_box(&b.simbox, simbox) && same_build(&b.options, options) && points.len() == self.reference.len()
+            }
+            None => false,
+        };
+        for (index, p) in points.iter().enumerate() {
+            for (axis, &value) in p.iter().enumerate() {
+                if !value.is_finite() {
+                    return Err(Error::NonFinitePosition { index, axis, value });
+                }
+            }
+            if same_input {
+                let d = norm2(pair_vector(self.reference[index], *p, [0.0; 3])).sqrt();
+                if d > largest[1] {
+                    largest = if d > largest[0] { [d, largest[0]] } else { [largest[0], d] };
+                }
+            }
+        }
+        let Some(built) = self.built_for.as_ref().filter(|_| same_input) else {
+            return Ok(true);
+        };
+        Ok(largest[0] + largest[1] > options.skin - ROUNDING_MARGIN * built.scale)
+    }
+
+    /// The options of the candidate search: a half list with shifts at cutoff + skin, inclusive.
+    pub fn build_options(options: &Options) -> Options {
+        Options {
+            cutoff: options.cutoff + options.skin,
+            full: false,
+            inclusive: true,
+            return_shifts: true,
+            return_distances: false,
+            return_vectors: false,
+            skin: 0.0,
+            ..*options
+        }
+    }
+
+    /// Records the inputs the candidates now in `self.candidates` were built from.
+    pub fn record(&mut self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) {
+        let frame = Frame::new(simbox).expect("the build validated the box");
+        let mut scale = points.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        for k in (0..3).filter(|&k| frame.periodic[k]) {
+            scale = frame.basis[k].iter().fold(scale, |m, v| m.max(v.abs()));
+        }
+        self.reference.clear();
+        self.reference.extend_from_slice(points);
+        self.built_for = Some(Built { simbox: *simbox, frame, options: *options, scale });
+    }
+
+    /// Forgets the build: the next call rebuilds.
+    pub fn clear(&mut self) {
+        self.built_for = None;
+    }
+
+    /// Bytes of the state kept between calls (candidates and reference positions).
+    pub fn bytes(&self) -> usize {
+        self.candidates.output_bytes() + vec_bytes(&self.reference)
+    }
+
+    pub fn len(&self) -> usize {
+        self.candidates.len()
+    }
+
+    /// Hands every candidate in `range` that is within the cutoff at `points` to `sink`, with
+    /// the vector r_ij = (x_j - x_i) + S . box of the input positions.
+    pub fn filter<S: PairSink>(
+        &self,
+        points: &[[f64; 3]],
+        options: &Options,
+        range: Range<usize>,
+        sink: &mut S,
+    ) -> ControlFlow<()> {
+        let built = self.built_for.as_ref().expect("filter after a build");
+        let limit = squared_limit(options.cutoff, options.inclusive);
+        let pairs = &self.candidates.pairs()[range.clone()];
+        let shifts = &self.candidates.shifts().expect("candidates keep shifts")[range];
+        for (&[i, j], &s) in pairs.iter().zip(shifts) {
+            let v = if s == [0; 3] { [0.0; 3] } else { built.frame.shift_vector(s) };
+            let r = pair_vector(points[i as usize], points[j as usize], v);
+            let d2 = norm2(r);
+            if d2 <= limit {
+                sink.pair(i, j, s, r, d2)?;
+            }
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// The largest squared distance passing the cutoff test (as `Binning::squared_limit`).
+fn squared_limit(cutoff: f64, inclusive: bool) -> f64 {
+    let c2 = cutoff * cutoff;
+    if inclusive {
+        c2
+    } else {
+        c2.next_down()
+    }
+}
+
+/// Same periodicity and the same periodic rows (open rows are ignored everywhere).
+fn same_box(a: &SimulationBox, b: &SimulationBox) -> bool {
+    a.periodic() == b.periodic() && (0..3).all(|k| !a.periodic()[k] || a.rows()[k] == b.rows()[k])
+}
+
+/// The options that shape the candidates (the output columns, `full`, `inclusive` and the
+/// thread count only shape the filter).
+fn same_build(a: &Options, b: &Options) -> bool {
+    a.cutoff == b.cutoff && a.skin == b.skin && a.algorithm == b.algorithm && a.traversal == b.traversal
+}
