@@ -3,7 +3,7 @@
 use octocell_sph::run::{run, RunOptions};
 use octocell_sph::scene::Scene;
 use octocell_sph::solver::{effect_names, Solver, GRAVITY, PRESSURE};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 fn scene(name: &str) -> Scene {
     Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)).unwrap()
@@ -11,7 +11,7 @@ fn scene(name: &str) -> Scene {
 
 fn quiet(name: &str) -> RunOptions {
     let out = std::env::temp_dir().join(format!("octocell-sph-test-{}-{name}", std::process::id()));
-    RunOptions { out: PathBuf::from(out), threads: 1, frame_every: 0, quiet: true }
+    RunOptions { out, threads: 1, frame_every: 0, quiet: true }
 }
 
 /// Gravity only: no pair effect, no neighbour search, and kick-drift-kick is exact for a
@@ -92,8 +92,8 @@ fn dam_break_front_follows_martin_and_moyce() {
     s.search.compare = false;
     s.output.pictures.clear();
     let summary = run(s, &quiet("dam")).unwrap();
-    let a = 0.146;
-    let time_scale = (2.0 * 9.81 / a as f64).sqrt();
+    let a: f64 = 0.146;
+    let time_scale = (2.0 * 9.81 / a).sqrt();
     let mut errors = Vec::new();
     for &(t_nd, z) in &MARTIN_MOYCE {
         let t = t_nd / time_scale;
