@@ -159,6 +159,11 @@ typedef struct octocell_options {
    * are compared as given). `octocell_rebuild_count` tells how many searches ran.
    */
   double skin;
+  /**
+   * Leaves of side cutoff / leaf_divisions, 1 to 4 (default 1, the paper's r_e; 2 is
+   * LAMMPS's default bin of half the cutoff). Other values: OCTOCELL_INVALID_OPTION.
+   */
+  uint32_t leaf_divisions;
 } octocell_options;
 
 /**

@@ -12,6 +12,8 @@ use crate::simulation_box::{Frame, SimulationBox};
 /// never put two points closer than the cutoff more than one leaf apart.
 const LEAF_MARGIN_RELATIVE: f64 = 1e-9;
 const LEAF_MARGIN_ABSOLUTE: f64 = 1e-12;
+/// Largest `Options::leaf_divisions`.
+pub const MAX_LEAF_DIVISIONS: u32 = 4;
 /// Leaf coordinates are `u32` and octree depth at most 31.
 pub(crate) const MAX_LEAVES_PER_AXIS: f64 = (1u64 << 31) as f64;
 /// Points further than this many periods from the box are refused (image counts are i32).
@@ -49,8 +51,12 @@ impl Binning {
         simbox: &SimulationBox,
         cutoff: f64,
         inclusive: bool,
+        divisions: u32,
     ) -> Result<(), Error> {
         validate(points, cutoff)?;
+        if !(1..=MAX_LEAF_DIVISIONS).contains(&divisions) {
+            return Err(Error::InvalidLeafDivisions(divisions));
+        }
         let frame = Frame::new(simbox)?;
         let periodic = frame.periodic;
 
@@ -67,7 +73,9 @@ impl Binning {
                 }
             }
         }
-        let leaf_side = cutoff * (1.0 + LEAF_MARGIN_RELATIVE) + LEAF_MARGIN_ABSOLUTE * scale;
+        // The reach of the cutoff; leaves are a `divisions`-th of it.
+        let reach_side = cutoff * (1.0 + LEAF_MARGIN_RELATIVE) + LEAF_MARGIN_ABSOLUTE * scale;
+        let leaf_side = reach_side / divisions as f64;
 
         // Fractional coordinates; open axes are measured from the lowest point.
         self.wrapped.clear();
@@ -86,7 +94,7 @@ impl Binning {
         }
 
         let mut dims = [1u32; 3];
-        let mut reach = [1i32; 3];
+        let mut reach = [divisions as i32; 3];
         let mut stencil = 1.0;
         for k in 0..3 {
             let leaves = if periodic[k] {
@@ -104,7 +112,7 @@ impl Binning {
                 // Leaves are at least `leaf_side` wide unless the box is narrower than the cutoff,
                 // where one leaf spans the box and several images must be visited.
                 let width = frame.face_distance[k] / leaves;
-                reach[k] = (leaf_side / width).ceil().clamp(1.0, 1e9) as i32;
+                reach[k] = (reach_side / width).ceil().clamp(1.0, 1e9) as i32;
             }
             stencil *= (2 * reach[k] + 1) as f64;
         }

@@ -26,6 +26,8 @@ pub enum Error {
     InvalidCutoff(f64),
     /// The Verlet skin is NaN, infinite or negative.
     InvalidSkin(f64),
+    /// `leaf_divisions` is not between 1 and 4.
+    InvalidLeafDivisions(u32),
     /// An entry of a periodic box row is NaN or infinite.
     NonFiniteBox {
         /// Row of the box (cell vector).
@@ -90,6 +92,9 @@ impl fmt::Display for Error {
             }
             Error::InvalidSkin(s) => {
                 write!(f, "Verlet skin must be finite and at least 0, got {s}")
+            }
+            Error::InvalidLeafDivisions(d) => {
+                write!(f, "leaf_divisions must be 1 (leaves of side r_e) to 4, got {d}")
             }
             Error::NonFiniteBox { row } => {
                 write!(f, "periodic box row {row} has a non-finite entry")

@@ -142,9 +142,18 @@ pub(crate) struct Candidates {
     vz: Vec<f64>,
     slot: Vec<u32>,
     shift: Vec<[i32; 3]>,
+    /// Distance tests and leaf visits (a leaf and each of its neighbours) since the last
+    /// `reset_counts`.
+    pub tests: u64,
+    pub visits: u64,
 }
 
 impl Candidates {
+    pub fn reset_counts(&mut self) {
+        self.tests = 0;
+        self.visits = 0;
+    }
+
     fn clear(&mut self) {
         for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.vx, &mut self.vy, &mut self.vz] {
             v.clear();
@@ -193,10 +202,15 @@ pub(crate) fn search_leaves<L: LeafSet + ?Sized, S: PairSink>(
         // periodic image: then i = j is a pair too).
         candidates.clear();
         candidates.extend(sorted, ra.clone(), [0; 3], [0.0; 3]);
+        let mut visits = 1;
         let _ = set.for_each_half_neighbor(binning, a, |b, shift| {
             candidates.extend(sorted, sorted.range(b as usize), shift, frame.shift_vector(shift));
+            visits += 1;
             ControlFlow::Continue(())
         });
+        let (own, total) = (ra.len() as u64, candidates.x.len() as u64);
+        candidates.visits += visits;
+        candidates.tests += own * total - own * (own + 1) / 2;
         for si in ra.clone() {
             // Within the leaf only the later points: i < j.
             let first = si - ra.start + 1;

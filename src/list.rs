@@ -179,6 +179,8 @@ pub struct NeighborList {
     pub(crate) search_bytes: usize,
     pub(crate) algorithm: Algorithm,
     pub(crate) rebuilt: bool,
+    pub(crate) distance_tests: u64,
+    pub(crate) leaf_visits: u64,
 }
 
 impl NeighborList {
@@ -313,5 +315,32 @@ impl NeighborList {
     /// ```
     pub fn rebuilt(&self) -> bool {
         self.rebuilt
+    }
+
+    /// Squared distances computed by the call (the leaf-pair traversal and the Verlet filter
+    /// count them; 0 for the per-particle traversal and the brute force). `len()` over this
+    /// is the fraction of candidates accepted.
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let o = Options { algorithm: Algorithm::Octree, ..Options::new(1.0) };
+    /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0], [1.5, 0.0, 0.0]], &SimulationBox::open(), &o).unwrap();
+    /// assert_eq!((list.len(), list.distance_tests()), (1, 3));
+    /// ```
+    pub fn distance_tests(&self) -> u64 {
+        self.distance_tests
+    }
+
+    /// Leaves visited by the leaf-pair traversal: each non-empty leaf once for itself and
+    /// once per non-empty half-stencil neighbour.
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let o = Options { algorithm: Algorithm::Octree, ..Options::new(1.0) };
+    /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0], [1.5, 0.0, 0.0]], &SimulationBox::open(), &o).unwrap();
+    /// assert_eq!(list.leaf_visits(), 3); // two leaves, and one of them meets the other
+    /// ```
+    pub fn leaf_visits(&self) -> u64 {
+        self.leaf_visits
     }
 }

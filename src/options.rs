@@ -81,6 +81,11 @@ pub struct Options {
     /// traversal forces a build. Displacements are measured on the positions as given, so a
     /// caller that wraps a point into the box forces a build too.
     pub skin: f64,
+    /// Leaves of side cutoff / leaf_divisions (1 to 4, default 1: the paper's r_e). With 2,
+    /// like LAMMPS's default bins of half the cutoff, a leaf meets 124 neighbours instead of
+    /// 26 but the candidates cover 15.6 cutoff^3 instead of 27: fewer distance tests, more
+    /// leaves.
+    pub leaf_divisions: u32,
 }
 
 impl Options {
@@ -103,6 +108,7 @@ impl Options {
             n_threads: 0,
             traversal: Traversal::LeafPairs,
             skin: 0.0,
+            leaf_divisions: 1,
         }
     }
 }

@@ -152,6 +152,9 @@ impl NeighborSearch {
         self.list.search_bytes = build.search_bytes + self.verlet.bytes() + chunk_bytes;
         self.list.algorithm = build.algorithm;
         self.list.rebuilt = rebuilt;
+        // The filter tests every candidate once; the build's tests count when it ran.
+        self.list.distance_tests = candidates as u64 + if rebuilt { build.distance_tests } else { 0 };
+        self.list.leaf_visits = if rebuilt { build.leaf_visits } else { 0 };
         Ok(&self.list)
     }
 
@@ -211,6 +214,7 @@ impl NeighborSearch {
         options: &Options,
     ) -> Result<(), Error> {
         let (algorithm, cells) = self.prepare(points, simbox, options)?;
+        self.candidates.iter_mut().for_each(Candidates::reset_counts);
         // Nothing can fail from here on: the list is overwritten.
         let wanted = Wanted::of(options);
         self.list.buffers.reset(wanted);
@@ -235,6 +239,8 @@ impl NeighborSearch {
         self.list.cell_bytes = cell_bytes;
         self.list.search_bytes = self.binning.bytes() + structure_bytes + chunk_bytes;
         self.list.algorithm = algorithm;
+        self.list.distance_tests = self.candidates.iter().map(|c| c.tests).sum();
+        self.list.leaf_visits = self.candidates.iter().map(|c| c.visits).sum();
         Ok(())
     }
 
@@ -288,7 +294,7 @@ impl NeighborSearch {
         simbox: &SimulationBox,
         options: &Options,
     ) -> Result<(Algorithm, usize), Error> {
-        self.binning.prepare(points, simbox, options.cutoff, options.inclusive)?;
+        self.binning.prepare(points, simbox, options.cutoff, options.inclusive, options.leaf_divisions)?;
         let algorithm = match options.algorithm {
             Algorithm::Auto => auto_choice(&self.binning),
             a => a,

@@ -164,3 +164,35 @@ fn one_and_two_threads_give_the_same_list() {
     let o = Options { algorithm: Algorithm::Octree, traversal: Traversal::PerParticle, ..Options::new(2.5) };
     assert_eq!(keys(&neighbor_list(&points, &simbox, &o).unwrap()), keys(first));
 }
+
+/// Leaves of a half, a third, a quarter of the cutoff (LAMMPS bins at half): the same pairs
+/// for every form, in open, periodic and triclinic boxes, with fewer distance tests.
+#[test]
+fn leaf_divisions_give_the_same_pairs_with_fewer_tests() {
+    let mut rand = common::lcg(21);
+    let boxes = [
+        SimulationBox::open(),
+        SimulationBox::cubic(6.0),
+        SimulationBox::new([[6.0, 0.0, 0.0], [1.5, 5.5, 0.0], [-1.0, 0.8, 6.2]], [true, false, true]),
+    ];
+    for simbox in boxes {
+        let points: Vec<[f64; 3]> = (0..400).map(|_| [0; 3].map(|_| 6.0 * rand())).collect();
+        for cutoff in [0.9, 1.7] {
+            let want = common::naive_pairs(&points, &simbox, cutoff, false);
+            let mut tests = Vec::new();
+            for divisions in 1..=4 {
+                for (algorithm, traversal) in common::ALL_FORMS {
+                    let o = Options { algorithm, traversal, leaf_divisions: divisions, ..Options::new(cutoff) };
+                    let list = neighbor_list(&points, &simbox, &o).unwrap();
+                    assert_eq!(common::keys(&list), want, "{divisions} {algorithm:?} {traversal:?} {simbox:?}");
+                    if (algorithm, traversal) == (Algorithm::Octree, Traversal::LeafPairs) {
+                        tests.push(list.distance_tests());
+                    }
+                }
+            }
+            assert!(tests[1] < tests[0], "halving the leaves should test fewer pairs: {tests:?}");
+        }
+    }
+    let err = neighbor_list(&[[0.0; 3]], &SimulationBox::open(), &Options { leaf_divisions: 0, ..Options::new(1.0) });
+    assert_eq!(err.unwrap_err(), Error::InvalidLeafDivisions(0));
+}

@@ -102,6 +102,9 @@ pub struct octocell_options {
     /// or traversal forces a new search, and so does wrapping a point into the box (positions
     /// are compared as given). `octocell_rebuild_count` tells how many searches ran.
     pub skin: f64,
+    /// Leaves of side cutoff / leaf_divisions, 1 to 4 (default 1, the paper's r_e; 2 is
+    /// LAMMPS's default bin of half the cutoff). Other values: OCTOCELL_INVALID_OPTION.
+    pub leaf_divisions: u32,
 }
 
 /// A neighbour list. Zero-initialise before first use (`octocell_neighbor_list list = {0};`),
@@ -146,6 +149,7 @@ fn status_of(error: &Error) -> octocell_status {
         Error::NonFinitePosition { .. } => OCTOCELL_NON_FINITE_POSITION,
         Error::InvalidCutoff(_) => OCTOCELL_INVALID_CUTOFF,
         Error::InvalidSkin(_) => OCTOCELL_INVALID_SKIN,
+        Error::InvalidLeafDivisions(_) => OCTOCELL_INVALID_OPTION,
         Error::NonFiniteBox { .. } => OCTOCELL_NON_FINITE_BOX,
         Error::SingularBox { .. } => OCTOCELL_SINGULAR_BOX,
         Error::TooManyPoints(_) => OCTOCELL_TOO_MANY_POINTS,
@@ -187,6 +191,7 @@ pub extern "C" fn octocell_options_default(cutoff: f64) -> octocell_options {
         n_threads: 0,
         traversal: octocell_traversal::OCTOCELL_LEAF_PAIRS,
         skin: 0.0,
+        leaf_divisions: 1,
     }
 }
 
@@ -260,6 +265,7 @@ unsafe fn convert<'a>(
         n_threads: o.n_threads as usize,
         traversal,
         skin: o.skin,
+        leaf_divisions: o.leaf_divisions,
     };
     let points: &[[f64; 3]] =
         if n_points == 0 { &[] } else { std::slice::from_raw_parts(points as *const [f64; 3], n_points) };

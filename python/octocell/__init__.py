@@ -34,6 +34,7 @@ class _Options(ctypes.Structure):
         ("n_threads", ctypes.c_uint32),
         ("traversal", ctypes.c_int),
         ("skin", ctypes.c_double),
+        ("leaf_divisions", ctypes.c_uint32),
     ]
 
 

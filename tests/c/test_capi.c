@@ -358,6 +358,11 @@ static void test_verlet_skin(void) {
     CHECK(octocell_neighbors(x, N, box, periodic, &o, &list) == OCTOCELL_INVALID_SKIN);
     CHECK(strstr(octocell_last_error(), "skin") != NULL);
     CHECK(list.length == length && list.pairs == pairs && octocell_rebuild_count(&list) == builds);
+    o.skin = 0.4;
+    o.leaf_divisions = 9;
+    CHECK(octocell_neighbors(x, N, box, periodic, &o, &list) == OCTOCELL_INVALID_OPTION);
+    CHECK(strstr(octocell_last_error(), "leaf_divisions") != NULL);
+    CHECK(list.length == length && list.pairs == pairs);
     octocell_neighbor_list_free(&list);
     free(want);
     free(got);
@@ -366,7 +371,7 @@ static void test_verlet_skin(void) {
 int main(void) {
     octocell_options d = octocell_options_default(2.5);
     CHECK(d.cutoff == 2.5 && !d.full && !d.inclusive && d.algorithm == OCTOCELL_AUTO);
-    CHECK(d.return_shifts && !d.return_distances && !d.return_vectors && d.n_threads == 0 && d.skin == 0.0);
+    CHECK(d.return_shifts && !d.return_distances && !d.return_vectors && d.n_threads == 0 && d.skin == 0.0 && d.leaf_divisions == 1);
     CHECK(strlen(octocell_version()) > 0);
     test_against_brute_force();
     test_errors_leave_the_list_untouched();
