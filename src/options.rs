@@ -77,8 +77,8 @@ pub struct Options {
     /// [`NeighborSearch`](crate::NeighborSearch) builds its candidates at cutoff + skin and,
     /// while the two largest displacements since that build add up to at most the skin, only
     /// filters them at the cutoff: each call still returns exactly the pairs within the cutoff
-    /// at the positions given. A different box, point count, cutoff, skin, algorithm or
-    /// traversal forces a build. Displacements are measured on the positions as given, so a
+    /// at the positions given. A different box, point count, cutoff, skin, algorithm,
+    /// traversal or leaf division forces a build. Displacements are measured on the positions as given, so a
     /// caller that wraps a point into the box forces a build too.
     pub skin: f64,
     /// Leaves of side cutoff / leaf_divisions (1 to 4, default 1: the paper's r_e). With 2,

@@ -152,5 +152,9 @@ fn same_box(a: &SimulationBox, b: &SimulationBox) -> bool {
 /// The options that shape the candidates (the output columns, `full`, `inclusive` and the
 /// thread count only shape the filter).
 fn same_build(a: &Options, b: &Options) -> bool {
-    a.cutoff == b.cutoff && a.skin == b.skin && a.algorithm == b.algorithm && a.traversal == b.traversal
+    a.cutoff == b.cutoff
+        && a.skin == b.skin
+        && a.algorithm == b.algorithm
+        && a.traversal == b.traversal
+        && a.leaf_divisions == b.leaf_divisions
 }
