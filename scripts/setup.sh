@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Installs what building and testing octocell needs on a fresh Debian machine, skipping what is
 # there: cmake (chemfiles' C++ core), a C/C++ compiler, valgrind (C tests), LAMMPS (reference
-# lists), ASE, numpy and pytest (Python tests), and the pinned cbindgen (header drift check).
+# lists), ASE, numpy and pytest (Python tests), matplotlib (plots of the examples and docs), and
+# the pinned cbindgen (header drift check).
 set -euo pipefail
 CBINDGEN_VERSION=0.29.4
 APT_PACKAGES=(cmake gcc g++ valgrind python3 lammps liblammps-dev python3-lammps)
-PIP_PACKAGES=(numpy ase pytest)
+PIP_PACKAGES=(numpy ase pytest matplotlib)
 
 need=()
 for p in "${APT_PACKAGES[@]}"; do

@@ -43,5 +43,9 @@ start=$(date +%s)
 python3 tests/python/validation.py 2>/dev/null
 echo "reference comparison took $(( $(date +%s) - start )) s"
 
+step "examples: a Lennard-Jones droplet on the Verlet list, an SPH free fall"
+cargo run --release --quiet --example md -- droplet --n 1000 --steps 200
+cargo run --release --quiet -p octocell-sph -- examples/sph/scenes/free_fall.toml --out "$(mktemp -d)" --no-plot
+
 step "command-line tool on the default system"
 cargo run --release --quiet -p octocell-cli -- --repeat 1

@@ -238,6 +238,8 @@ fn main() {
     let mut samples = vec![(0.0, e0)];
     let start = Instant::now();
     let mut pairs_used = 0;
+    // The --verify searches are timed apart and left out of the time per step.
+    let mut verify_seconds = 0.0;
     for step in 1..=args.steps {
         for i in 0..n {
             for c in 0..3 {
@@ -253,6 +255,7 @@ fn main() {
             }
         }
         if args.verify {
+            let verify_start = Instant::now();
             let mut count = 0;
             let _ = exact
                 .for_each_pair(&x, &simbox, &Options::new(CUTOFF), |_| {
@@ -261,12 +264,13 @@ fn main() {
                 })
                 .expect("valid system");
             missed += count - pairs;
+            verify_seconds += verify_start.elapsed().as_secs_f64();
         }
         if step % 10 == 0 || step == args.steps {
             samples.push((step as f64 * args.dt, (u + kinetic(&v)) / n as f64));
         }
     }
-    let seconds = start.elapsed().as_secs_f64();
+    let seconds = start.elapsed().as_secs_f64() - verify_seconds;
     builds += match args.policy {
         Policy::Interval(every) => args.steps.div_ceil(every) as u64 + 1,
         _ => search.builds(),

@@ -32,6 +32,9 @@ struct Args {
     /// Skip the PNG plots (they need python3 with matplotlib).
     #[arg(long)]
     no_plot: bool,
+    /// Skip the side-by-side octree and grid timings of every frame.
+    #[arg(long)]
+    no_compare: bool,
 }
 
 fn main() -> ExitCode {
@@ -49,6 +52,9 @@ fn main() -> ExitCode {
     }
     if let Some(d) = args.duration {
         scene.duration = d;
+    }
+    if args.no_compare {
+        scene.search.compare = false;
     }
     if let Err(e) = scene.check() {
         eprintln!("error: {e}");
