@@ -107,6 +107,12 @@ fn dam_break_front_follows_martin_and_moyce() {
         errors.push((ours - z) / z);
     }
     let worst = errors.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    let shown: Vec<String> = errors.iter().map(|e| format!("{:+.1}%", 100.0 * e)).collect();
+    println!(
+        "dam break, {} particles: front vs Martin & Moyce at T = 0.41 .. 2.51: {}",
+        summary.particles,
+        shown.join(" ")
+    );
     assert!(worst < 0.2, "front off Martin & Moyce by up to {:.0}%: {errors:?}", 100.0 * worst);
     // Never faster than the shallow-water front 2 sqrt(g H), H = 2a.
     let bound = 2.0 * (9.81 * 2.0 * a).sqrt();
