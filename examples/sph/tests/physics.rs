@@ -102,8 +102,8 @@ fn dam_break_front_follows_martin_and_moyce() {
         let k = f.iter().position(|r| r.time >= t).expect("run covers T = 2.51");
         let (r0, r1) = (f[k - 1], f[k]);
         let x = r0.front_x + (r1.front_x - r0.front_x) * (t - r0.time) / (r1.time - r0.time);
-        // The front is the leading particle's centre; the water reaches half a spacing further.
-        let ours = (x + 0.5 * summary.spacing) / a;
+        // The front is the leading fluid particle's centre.
+        let ours = x / a;
         errors.push((ours - z) / z);
     }
     let worst = errors.iter().fold(0.0f64, |m, e| m.max(e.abs()));
