@@ -4,7 +4,9 @@
 //!   of the neighbour search and the leaf side of the octree).
 //! - Density by the continuity equation; wall particles are dynamic boundaries (Crespo et al.
 //!   2007): fixed or moved as prescribed, their density follows the continuity equation and
-//!   never drops below rho0, their pressure pushes the fluid back.
+//!   never drops below rho0, their pressure pushes the fluid back. Fluid density is floored at
+//!   rho0 too with the Tait equation (whose pressure is clamped at 0 below it), so that spray
+//!   cannot lose density without bound.
 //! - Time integration: kick-drift-kick (velocity Verlet) for positions and velocities, exact
 //!   for a constant acceleration; densities advanced a whole step by the half-step velocities,
 //!   like positions (a leapfrog for the acoustic coupling). One search per step.
@@ -349,12 +351,15 @@ impl Solver {
             }
         }
         self.search = search;
+        // Floors: walls never below rho0 (they only push); Tait fluid neither (its pressure is
+        // 0 there anyway, and spray separating from the bulk would otherwise lose density
+        // without bound under the continuity equation); an ideal gas at 1e-3 rho0.
         let rho0 = self.scene.density;
+        let tait = self.scene.effects.pressure.as_ref().is_some_and(|p| p.equation == Equation::Tait);
+        let fluid_floor = if tait { rho0 } else { 1e-3 * rho0 };
         for i in 0..self.len() {
             self.rho[i] += dt * self.drho[i];
-            if !self.is_fluid(i) {
-                self.rho[i] = self.rho[i].max(rho0);
-            }
+            self.rho[i] = self.rho[i].max(if self.is_fluid(i) { fluid_floor } else { rho0 });
         }
     }
 
