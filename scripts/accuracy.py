@@ -127,7 +127,7 @@ def main():
         report.append(f"| {r['system']} | {r['algorithm']} | {side} | {r['pairs']} | {r['distance_tests']} | "
                       f"{accepted:.1%} | {r['leaf_visits']} | {r['cell_bytes']} | {r['ms']} |")
     report += ["", "Half-size leaves test 40% fewer pairs but visit 30 times more leaves of 1.6 points each: the",
-               "search is 2-3 times slower, and the octree's cell memory grows 8 times. Leaves of r_e, the",
+               "search is 2 to 3.2 times slower, and the octree's cell memory grows 8 times. Leaves of r_e, the",
                "paper's choice, are the faster trade on both systems.", ""]
 
     report += ["## Verlet skin and rebuild policy (Lennard-Jones droplet)", "",
