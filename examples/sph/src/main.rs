@@ -11,7 +11,7 @@ use std::process::ExitCode;
 struct Args {
     /// The scene file (TOML); see examples/sph/scenes.
     scene: PathBuf,
-    /// Output folder (default: out/<scene name>).
+    /// Output folder (default: `out/` and the scene file name without `.toml`).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Override the resolution with a particle count (fluid and walls at the start).
