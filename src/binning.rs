@@ -183,11 +183,7 @@ impl Binning {
     /// float just below it when strict (d^2 < c^2 and d^2 <= prev(c^2) agree on every float).
     #[inline]
     pub fn squared_limit(&self) -> f64 {
-        if self.inclusive {
-            self.cutoff2
-        } else {
-            self.cutoff2.next_down()
-        }
+        squared_limit(self.cutoff2, self.inclusive)
     }
 
     /// Whether a squared distance passes the cutoff test.
@@ -230,7 +226,19 @@ impl Binning {
     }
 }
 
-fn validate(points: &[[f64; 3]], cutoff: f64) -> Result<(), Error> {
+/// The largest squared distance passing the cutoff test for `cutoff2` = cutoff^2.
+#[inline]
+pub(crate) fn squared_limit(cutoff2: f64, inclusive: bool) -> f64 {
+    if inclusive {
+        cutoff2
+    } else {
+        cutoff2.next_down()
+    }
+}
+
+/// The checks of every search: a finite positive cutoff, a point count the indices address,
+/// finite coordinates.
+pub(crate) fn validate(points: &[[f64; 3]], cutoff: f64) -> Result<(), Error> {
     if !(cutoff.is_finite() && cutoff > 0.0) {
         return Err(Error::InvalidCutoff(cutoff));
     }

@@ -1,6 +1,6 @@
 //! The reusable search state: validation, the choice of algorithm, threads, memory figures.
 
-use crate::binning::Binning;
+use crate::binning::{validate, Binning};
 use crate::brute_force::search_all_pairs;
 use crate::error::Error;
 use crate::grid::{grid_cells, Grid, GridChains};
@@ -187,10 +187,10 @@ impl NeighborSearch {
         if !(options.skin.is_finite() && options.skin >= 0.0) {
             return Err(Error::InvalidSkin(options.skin));
         }
-        if !(options.cutoff.is_finite() && options.cutoff > 0.0) {
-            return Err(Error::InvalidCutoff(options.cutoff));
-        }
-        if !self.verlet.needs_rebuild(points, simbox, options)? {
+        // The checks of a direct search, also when the candidates are reused (and on the
+        // cutoff itself: cutoff + skin may be positive when the cutoff is not).
+        validate(points, options.cutoff)?;
+        if !self.verlet.needs_rebuild(points, simbox, options) {
             return Ok(false);
         }
         // Search into the candidates' storage (reusing its buffers), keeping the caller's list.

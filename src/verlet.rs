@@ -7,7 +7,7 @@
 //! largest displacements add up to at most the skin. The filter then applies the same cutoff
 //! test as a direct search to the current positions.
 
-use crate::error::Error;
+use crate::binning::squared_limit;
 use crate::kernel::{norm2, pair_vector, PairSink};
 use crate::list::NeighborList;
 use crate::memory::vec_bytes;
@@ -40,9 +40,8 @@ struct Built {
 }
 
 impl Verlet {
-    /// Whether the candidates must be rebuilt for these inputs. Checks every coordinate
-    /// (an error for NaN or infinity, as a direct search would give).
-    pub fn needs_rebuild(&self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) -> Result<bool, Error> {
+    /// Whether the candidates must be rebuilt for these (validated) inputs.
+    pub fn needs_rebuild(&self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) -> bool {
         let mut largest = [0.0f64; 2];
         let same_input = match &self.built_for {
             Some(b) => {
@@ -50,23 +49,16 @@ impl Verlet {
             }
             None => false,
         };
-        for (index, p) in points.iter().enumerate() {
-            for (axis, &value) in p.iter().enumerate() {
-                if !value.is_finite() {
-                    return Err(Error::NonFinitePosition { index, axis, value });
-                }
-            }
-            if same_input {
-                let d = norm2(pair_vector(self.reference[index], *p, [0.0; 3])).sqrt();
-                if d > largest[1] {
-                    largest = if d > largest[0] { [d, largest[0]] } else { [largest[0], d] };
-                }
+        let Some(built) = self.built_for.as_ref().filter(|_| same_input) else {
+            return true;
+        };
+        for (reference, p) in self.reference.iter().zip(points) {
+            let d = norm2(pair_vector(*reference, *p, [0.0; 3])).sqrt();
+            if d > largest[1] {
+                largest = if d > largest[0] { [d, largest[0]] } else { [largest[0], d] };
             }
         }
-        let Some(built) = self.built_for.as_ref().filter(|_| same_input) else {
-            return Ok(true);
-        };
-        Ok(largest[0] + largest[1] > options.skin - ROUNDING_MARGIN * built.scale)
+        largest[0] + largest[1] > options.skin - ROUNDING_MARGIN * built.scale
     }
 
     /// The options of the candidate search: a half list with shifts at cutoff + skin, inclusive.
@@ -119,7 +111,7 @@ impl Verlet {
         sink: &mut S,
     ) -> ControlFlow<()> {
         let built = self.built_for.as_ref().expect("filter after a build");
-        let limit = squared_limit(options.cutoff, options.inclusive);
+        let limit = squared_limit(options.cutoff * options.cutoff, options.inclusive);
         let pairs = &self.candidates.pairs()[range.clone()];
         let shifts = &self.candidates.shifts().expect("candidates keep shifts")[range];
         for (&[i, j], &s) in pairs.iter().zip(shifts) {
@@ -131,16 +123,6 @@ impl Verlet {
             }
         }
         ControlFlow::Continue(())
-    }
-}
-
-/// The largest squared distance passing the cutoff test (as `Binning::squared_limit`).
-fn squared_limit(cutoff: f64, inclusive: bool) -> f64 {
-    let c2 = cutoff * cutoff;
-    if inclusive {
-        c2
-    } else {
-        c2.next_down()
     }
 }
 
