@@ -106,6 +106,10 @@ typedef enum octocell_status {
    * The Verlet skin is NaN, infinite or negative.
    */
   OCTOCELL_INVALID_SKIN = 13,
+  /**
+   * More ghosts than points, or ghosts with a periodic axis.
+   */
+  OCTOCELL_INVALID_GHOSTS = 14,
 } octocell_status;
 
 /**
@@ -164,6 +168,22 @@ typedef struct octocell_options {
    * LAMMPS's default bin of half the cutoff). Other values: OCTOCELL_INVALID_OPTION.
    */
   uint32_t leaf_divisions;
+  /**
+   * Ghost atoms of a domain-decomposed code (default 0): the last `ghosts` points are
+   * copies of atoms owned by other processes, periodic images included, and `periodic`
+   * must be all false (else OCTOCELL_INVALID_GHOSTS). Ghost-ghost pairs are never
+   * returned; owned-ghost pairs come as (owned, ghost). A full list holds both
+   * orientations of every pair, so skip i >= n_points - ghosts for per-owned-atom lists.
+   */
+  size_t ghosts;
+  /**
+   * With ghosts, default false: every owned-ghost pair (LAMMPS's `newton off`: each process
+   * computes the pairs across its boundary). True (`newton on`): only the owned-ghost pairs
+   * whose vector r = x_ghost - x_owned is positive in (z, y, x) order: r_z > 0, or r_z = 0
+   * and r_y > 0, or r_z = r_y = 0 and r_x > 0. The other process sees -r, so the union over
+   * processes holds each pair once (coincident owned and ghost points are kept by neither).
+   */
+  bool newton;
 } octocell_options;
 
 /**

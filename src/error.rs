@@ -28,6 +28,15 @@ pub enum Error {
     InvalidSkin(f64),
     /// `leaf_divisions` is not between 1 and 4.
     InvalidLeafDivisions(u32),
+    /// More ghosts than points.
+    TooManyGhosts {
+        /// `Options::ghosts`.
+        ghosts: usize,
+        /// Number of points.
+        points: usize,
+    },
+    /// Ghosts with a periodic axis: in ghost mode the caller supplies the images as ghosts.
+    GhostsInPeriodicBox,
     /// An entry of a periodic box row is NaN or infinite.
     NonFiniteBox {
         /// Row of the box (cell vector).
@@ -96,6 +105,13 @@ impl fmt::Display for Error {
             Error::InvalidLeafDivisions(d) => {
                 write!(f, "leaf_divisions must be 1 (leaves of side r_e) to 4, got {d}")
             }
+            Error::TooManyGhosts { ghosts, points } => {
+                write!(f, "{ghosts} ghosts asked for among only {points} points")
+            }
+            Error::GhostsInPeriodicBox => write!(
+                f,
+                "ghosts need an open box: a domain-decomposed code supplies the periodic images                  as ghosts, so no axis may be periodic"
+            ),
             Error::NonFiniteBox { row } => {
                 write!(f, "periodic box row {row} has a non-finite entry")
             }

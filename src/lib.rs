@@ -30,6 +30,7 @@ mod adjacency;
 mod binning;
 mod brute_force;
 mod error;
+mod ghosts;
 mod grid;
 #[cfg(feature = "chemfiles")]
 pub mod io;
@@ -44,6 +45,7 @@ mod simulation_box;
 mod verlet;
 
 pub use error::{Error, SINGULAR_BOX_TOLERANCE};
+pub use ghosts::ghost_is_above;
 pub use grid::GRID_CELL_LIMIT;
 pub use list::{NeighborList, Pair};
 pub use options::{Algorithm, Options, Traversal};

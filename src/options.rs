@@ -78,14 +78,24 @@ pub struct Options {
     /// while the two largest displacements since that build add up to at most the skin, only
     /// filters them at the cutoff: each call still returns exactly the pairs within the cutoff
     /// at the positions given. A different box, point count, cutoff, skin, algorithm,
-    /// traversal or leaf division forces a build. Displacements are measured on the positions as given, so a
-    /// caller that wraps a point into the box forces a build too.
+    /// traversal, leaf division or ghost count forces a build. Displacements are measured on
+    /// the positions as given, so a caller that wraps a point into the box forces a build too.
     pub skin: f64,
     /// Leaves of side cutoff / leaf_divisions (1 to 4, default 1: the paper's r_e). With 2,
     /// like LAMMPS's default bins of half the cutoff, a leaf meets 124 neighbours instead of
     /// 26 but the candidates cover 15.6 cutoff^3 instead of 27: fewer distance tests, more
     /// leaves.
     pub leaf_divisions: u32,
+    /// Ghost atoms (default 0): the last `ghosts` points are copies of atoms owned by other
+    /// processes of a domain-decomposed code, periodic images included; the box must then be
+    /// open on every axis. Ghost-ghost pairs are never returned; owned-ghost pairs come as
+    /// (owned, ghost). See [`newton`](Self::newton).
+    pub ghosts: usize,
+    /// With ghosts: false (default) returns every owned-ghost pair, as each process of a
+    /// `newton off` code needs; true returns only those where the ghost lies above the owned
+    /// point by [`ghost_is_above`](crate::ghost_is_above), so that the union over processes
+    /// holds each pair once (`newton on`). No effect without ghosts.
+    pub newton: bool,
 }
 
 impl Options {
@@ -109,6 +119,8 @@ impl Options {
             traversal: Traversal::LeafPairs,
             skin: 0.0,
             leaf_divisions: 1,
+            ghosts: 0,
+            newton: false,
         }
     }
 }

@@ -3,6 +3,7 @@
 use crate::binning::{validate, Binning};
 use crate::brute_force::search_all_pairs;
 use crate::error::Error;
+use crate::ghosts::{validate_ghosts, GhostSink};
 use crate::grid::{grid_cells, Grid, GridChains};
 use crate::kernel::{search_leaves, Candidates, LeafSet, PairSink};
 use crate::list::{NeighborList, Pair, PairBuffers, VisitorSink, Wanted};
@@ -190,6 +191,7 @@ impl NeighborSearch {
         // The checks of a direct search, also when the candidates are reused (and on the
         // cutoff itself: cutoff + skin may be positive when the cutoff is not).
         validate(points, options.cutoff)?;
+        validate_ghosts(points.len(), simbox, options)?;
         if !self.verlet.needs_rebuild(points, simbox, options) {
             return Ok(false);
         }
@@ -223,15 +225,15 @@ impl NeighborSearch {
         match (algorithm, options.traversal) {
             (Algorithm::Octree, Traversal::LeafPairs) => {
                 self.octree.build(&self.binning);
-                chunk_bytes = self.leaf_pairs_into_list(Set::Octree, threads, wanted);
+                chunk_bytes = self.leaf_pairs_into_list(Set::Octree, options, threads);
             }
             (Algorithm::Grid, Traversal::LeafPairs) => {
                 self.grid.build(&self.binning, cells);
-                chunk_bytes = self.leaf_pairs_into_list(Set::Grid, threads, wanted);
+                chunk_bytes = self.leaf_pairs_into_list(Set::Grid, options, threads);
             }
             _ => {
                 let mut out = std::mem::take(&mut self.list.buffers);
-                let _ = self.run_sequential(algorithm, options.traversal, cells, &mut out);
+                let _ = self.run_sequential(algorithm, options, cells, &mut out);
                 self.list.buffers = out;
             }
         }
@@ -283,7 +285,7 @@ impl NeighborSearch {
         }
         let (algorithm, cells) = self.prepare(points, simbox, options)?;
         self.builds += 1;
-        Ok(self.run_sequential(algorithm, options.traversal, cells, &mut sink))
+        Ok(self.run_sequential(algorithm, options, cells, &mut sink))
     }
 
     /// Validates and bins the input, and resolves AUTO. Returns the algorithm and, for the
@@ -294,6 +296,7 @@ impl NeighborSearch {
         simbox: &SimulationBox,
         options: &Options,
     ) -> Result<(Algorithm, usize), Error> {
+        validate_ghosts(points.len(), simbox, options)?;
         self.binning.prepare(points, simbox, options.cutoff, options.inclusive, options.leaf_divisions)?;
         let algorithm = match options.algorithm {
             Algorithm::Auto => auto_choice(&self.binning),
@@ -309,11 +312,13 @@ impl NeighborSearch {
     fn run_sequential<S: PairSink>(
         &mut self,
         algorithm: Algorithm,
-        traversal: Traversal,
+        options: &Options,
         cells: usize,
         sink: &mut S,
     ) -> ControlFlow<()> {
         let b = &self.binning;
+        let traversal = options.traversal;
+        let sink = &mut GhostSink::new(b.wrapped.len(), options, sink);
         if self.candidates.is_empty() && traversal == Traversal::LeafPairs {
             self.candidates.push(Candidates::default());
         }
@@ -341,7 +346,8 @@ impl NeighborSearch {
 
     /// Runs the leaf-pair search of a built set into the list, over chunks of leaves in
     /// parallel when more than one thread is allowed. Returns the bytes of the chunk buffers.
-    fn leaf_pairs_into_list(&mut self, set: Set, threads: usize, wanted: Wanted) -> usize {
+    fn leaf_pairs_into_list(&mut self, set: Set, options: &Options, threads: usize) -> usize {
+        let wanted = Wanted::of(options);
         let set: &dyn LeafSetDyn = match set {
             Set::Octree => &self.octree,
             Set::Grid => &self.grid,
@@ -353,7 +359,7 @@ impl NeighborSearch {
             self.candidates.push(Candidates::default());
         }
         if threads == 1 || points < 2 * POINTS_PER_CHUNK {
-            set.search_into(binning, 0..set.leaf_count(), &mut self.candidates[0], out);
+            set.search_into(binning, options, 0..set.leaf_count(), &mut self.candidates[0], out);
             return vec_bytes(&self.candidates) + self.candidates[0].bytes();
         }
         let ranges = chunk_ranges(set.sorted_start(), points);
@@ -369,7 +375,7 @@ impl NeighborSearch {
             chunks.par_iter_mut().zip(candidates.par_iter_mut()).zip(ranges.par_iter()).for_each(
                 |((buffer, candidates), range)| {
                     buffer.reset(wanted);
-                    set.search_into(binning, range.clone(), candidates, buffer);
+                    set.search_into(binning, options, range.clone(), candidates, buffer);
                 },
             )
         });
@@ -432,7 +438,14 @@ enum Set {
 trait LeafSetDyn: Sync {
     fn sorted_start(&self) -> &[u32];
     fn leaf_count(&self) -> usize;
-    fn search_into(&self, binning: &Binning, leaves: Range<usize>, candidates: &mut Candidates, out: &mut PairBuffers);
+    fn search_into(
+        &self,
+        binning: &Binning,
+        options: &Options,
+        leaves: Range<usize>,
+        candidates: &mut Candidates,
+        out: &mut PairBuffers,
+    );
 }
 
 impl<L: LeafSet> LeafSetDyn for L {
@@ -442,8 +455,16 @@ impl<L: LeafSet> LeafSetDyn for L {
     fn leaf_count(&self) -> usize {
         self.leaves()
     }
-    fn search_into(&self, binning: &Binning, leaves: Range<usize>, candidates: &mut Candidates, out: &mut PairBuffers) {
-        let _ = search_leaves(binning, self, leaves, candidates, out);
+    fn search_into(
+        &self,
+        binning: &Binning,
+        options: &Options,
+        leaves: Range<usize>,
+        candidates: &mut Candidates,
+        out: &mut PairBuffers,
+    ) {
+        let sink = &mut GhostSink::new(binning.wrapped.len(), options, out);
+        let _ = search_leaves(binning, self, leaves, candidates, sink);
     }
 }
 

@@ -8,6 +8,7 @@
 //! test as a direct search to the current positions.
 
 use crate::binning::squared_limit;
+use crate::ghosts::GhostSink;
 use crate::kernel::{norm2, pair_vector, PairSink};
 use crate::list::NeighborList;
 use crate::memory::vec_bytes;
@@ -61,7 +62,9 @@ impl Verlet {
         largest[0] + largest[1] > options.skin - ROUNDING_MARGIN * built.scale
     }
 
-    /// The options of the candidate search: a half list with shifts at cutoff + skin, inclusive.
+    /// The options of the candidate search: a half list with shifts at cutoff + skin,
+    /// inclusive, with every owned-ghost pair (the newton rule depends on the current
+    /// positions, so the filter applies it).
     pub fn build_options(options: &Options) -> Options {
         Options {
             cutoff: options.cutoff + options.skin,
@@ -71,6 +74,7 @@ impl Verlet {
             return_distances: false,
             return_vectors: false,
             skin: 0.0,
+            newton: false,
             ..*options
         }
     }
@@ -111,6 +115,7 @@ impl Verlet {
         sink: &mut S,
     ) -> ControlFlow<()> {
         let built = self.built_for.as_ref().expect("filter after a build");
+        let mut sink = GhostSink::new(points.len(), options, sink);
         let limit = squared_limit(options.cutoff * options.cutoff, options.inclusive);
         let pairs = &self.candidates.pairs()[range.clone()];
         let shifts = &self.candidates.shifts().expect("candidates keep shifts")[range];
@@ -131,12 +136,13 @@ fn same_box(a: &SimulationBox, b: &SimulationBox) -> bool {
     a.periodic() == b.periodic() && (0..3).all(|k| !a.periodic()[k] || a.rows()[k] == b.rows()[k])
 }
 
-/// The options that shape the candidates (the output columns, `full`, `inclusive` and the
-/// thread count only shape the filter).
+/// The options that shape the candidates (the output columns, `full`, `inclusive`, `newton`
+/// and the thread count only shape the filter).
 fn same_build(a: &Options, b: &Options) -> bool {
     a.cutoff == b.cutoff
         && a.skin == b.skin
         && a.algorithm == b.algorithm
         && a.traversal == b.traversal
         && a.leaf_divisions == b.leaf_divisions
+        && a.ghosts == b.ghosts
 }

@@ -44,6 +44,8 @@ pub enum octocell_status {
     OCTOCELL_INTERNAL_ERROR = 12,
     /// The Verlet skin is NaN, infinite or negative.
     OCTOCELL_INVALID_SKIN = 13,
+    /// More ghosts than points, or ghosts with a periodic axis.
+    OCTOCELL_INVALID_GHOSTS = 14,
 }
 
 /// Which search runs. All return the same pairs.
@@ -105,6 +107,18 @@ pub struct octocell_options {
     /// Leaves of side cutoff / leaf_divisions, 1 to 4 (default 1, the paper's r_e; 2 is
     /// LAMMPS's default bin of half the cutoff). Other values: OCTOCELL_INVALID_OPTION.
     pub leaf_divisions: u32,
+    /// Ghost atoms of a domain-decomposed code (default 0): the last `ghosts` points are
+    /// copies of atoms owned by other processes, periodic images included, and `periodic`
+    /// must be all false (else OCTOCELL_INVALID_GHOSTS). Ghost-ghost pairs are never
+    /// returned; owned-ghost pairs come as (owned, ghost). A full list holds both
+    /// orientations of every pair, so skip i >= n_points - ghosts for per-owned-atom lists.
+    pub ghosts: usize,
+    /// With ghosts, default false: every owned-ghost pair (LAMMPS's `newton off`: each process
+    /// computes the pairs across its boundary). True (`newton on`): only the owned-ghost pairs
+    /// whose vector r = x_ghost - x_owned is positive in (z, y, x) order: r_z > 0, or r_z = 0
+    /// and r_y > 0, or r_z = r_y = 0 and r_x > 0. The other process sees -r, so the union over
+    /// processes holds each pair once (coincident owned and ghost points are kept by neither).
+    pub newton: bool,
 }
 
 /// A neighbour list. Zero-initialise before first use (`octocell_neighbor_list list = {0};`),
@@ -150,6 +164,7 @@ fn status_of(error: &Error) -> octocell_status {
         Error::InvalidCutoff(_) => OCTOCELL_INVALID_CUTOFF,
         Error::InvalidSkin(_) => OCTOCELL_INVALID_SKIN,
         Error::InvalidLeafDivisions(_) => OCTOCELL_INVALID_OPTION,
+        Error::TooManyGhosts { .. } | Error::GhostsInPeriodicBox => OCTOCELL_INVALID_GHOSTS,
         Error::NonFiniteBox { .. } => OCTOCELL_NON_FINITE_BOX,
         Error::SingularBox { .. } => OCTOCELL_SINGULAR_BOX,
         Error::TooManyPoints(_) => OCTOCELL_TOO_MANY_POINTS,
@@ -192,6 +207,8 @@ pub extern "C" fn octocell_options_default(cutoff: f64) -> octocell_options {
         traversal: octocell_traversal::OCTOCELL_LEAF_PAIRS,
         skin: 0.0,
         leaf_divisions: 1,
+        ghosts: 0,
+        newton: false,
     }
 }
 
@@ -266,6 +283,8 @@ unsafe fn convert<'a>(
         traversal,
         skin: o.skin,
         leaf_divisions: o.leaf_divisions,
+        ghosts: o.ghosts,
+        newton: o.newton,
     };
     let points: &[[f64; 3]] =
         if n_points == 0 { &[] } else { std::slice::from_raw_parts(points as *const [f64; 3], n_points) };
@@ -446,6 +465,7 @@ pub extern "C" fn octocell_status_name(status: octocell_status) -> *const c_char
         OCTOCELL_INVALID_OPTION => b"OCTOCELL_INVALID_OPTION\0",
         OCTOCELL_INTERNAL_ERROR => b"OCTOCELL_INTERNAL_ERROR\0",
         OCTOCELL_INVALID_SKIN => b"OCTOCELL_INVALID_SKIN\0",
+        OCTOCELL_INVALID_GHOSTS => b"OCTOCELL_INVALID_GHOSTS\0",
     };
     name.as_ptr() as *const c_char
 }

@@ -35,6 +35,8 @@ class _Options(ctypes.Structure):
         ("traversal", ctypes.c_int),
         ("skin", ctypes.c_double),
         ("leaf_divisions", ctypes.c_uint32),
+        ("ghosts", ctypes.c_size_t),
+        ("newton", ctypes.c_bool),
     ]
 
 
@@ -127,10 +129,11 @@ class NeighborList:
     """
 
     def __init__(self, cutoff, full=True, inclusive=False, algorithm="auto", n_threads=0, traversal="leaf_pairs",
-                 skin=0.0):
+                 skin=0.0, newton=False):
         """`skin` > 0 makes a Verlet list: candidates found at cutoff + skin are reused (and
         filtered at the cutoff, so every compute is exact) while the two largest displacements
-        since they were found add up to at most the skin; `rebuilds` counts the searches."""
+        since they were found add up to at most the skin; `rebuilds` counts the searches.
+        `newton` applies to computes with ghosts (see `compute`)."""
         if algorithm not in ALGORITHMS:
             raise ValueError(f"algorithm must be one of {sorted(ALGORITHMS)}, got {algorithm!r}")
         if traversal not in TRAVERSALS:
@@ -142,6 +145,7 @@ class NeighborList:
         self.traversal = traversal
         self.n_threads = int(n_threads)
         self.skin = float(skin)
+        self.newton = bool(newton)
         self._list = _List()
         self.cell_bytes = 0
         self.search_bytes = 0
@@ -156,13 +160,16 @@ class NeighborList:
         if lib is not None and getattr(self, "_list", None) is not None:
             lib.octocell_neighbor_list_free(ctypes.byref(self._list))
 
-    def compute(self, points, box, periodic, quantities="ij", copy=True):
+    def compute(self, points, box, periodic, quantities="ij", copy=True, ghosts=0):
         """Pairs of `points` (N x 3) in `box` (3 x 3 rows; ignored on open axes) periodic along
         `periodic` (bool or 3 bools). `quantities` picks from i, j, S (shifts), d (distances),
         D (vectors r_ij = x_j - x_i + S . box), returned in that order. With copy=False the d and
         D arrays are views of library memory, valid until the next compute (i, j, S are always
-        converted to intp, as ASE returns them). Raises ValueError
-        with the library's message on bad input."""
+        converted to intp, as ASE returns them). `ghosts` > 0: the last `ghosts` points are
+        ghost atoms of a domain-decomposed code (periodic must be all False): no ghost-ghost
+        pair, owned-ghost pairs as (owned, ghost), all of them, or with `newton` only those
+        whose ghost lies above the owned point in (z, y, x) order. Raises ValueError with the
+        library's message on bad input."""
         for q in quantities:
             if q not in "ijSdD":
                 raise ValueError(f"unknown quantity {q!r}: choose from 'i', 'j', 'S', 'd', 'D'")
@@ -174,6 +181,8 @@ class NeighborList:
         options.traversal = TRAVERSALS[self.traversal]
         options.n_threads = self.n_threads
         options.skin = self.skin
+        options.ghosts = int(ghosts)
+        options.newton = self.newton
         options.return_shifts = "S" in quantities
         options.return_distances = "d" in quantities
         options.return_vectors = "D" in quantities

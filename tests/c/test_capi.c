@@ -368,10 +368,93 @@ static void test_verlet_skin(void) {
     free(got);
 }
 
+/* Ghost mode against a C oracle of the documented rule: no ghost-ghost pair, owned-ghost
+ * pairs as (owned, ghost), with newton only those whose vector owned -> ghost is positive in
+ * (z, y, x) order. Every algorithm, with and without a skin, along a trajectory. */
+static size_t ghost_oracle(const double *x, size_t n, size_t ghosts, bool newton, double cutoff, uint32_t *out) {
+    size_t n_local = n - ghosts, count = 0;
+    for (size_t i = 0; i < n; i++) {
+        for (size_t j = i + 1; j < n; j++) {
+            if (i >= n_local && j >= n_local) continue;
+            size_t a = i < n_local ? i : j, b = i < n_local ? j : i;
+            double r[3], d2 = 0;
+            for (int c = 0; c < 3; c++) {
+                r[c] = x[3 * b + c] - x[3 * a + c];
+                d2 += r[c] * r[c];
+            }
+            if (d2 >= cutoff * cutoff) continue;
+            if (newton && b >= n_local && !(r[2] > 0 || (r[2] == 0 && (r[1] > 0 || (r[1] == 0 && r[0] > 0))))) continue;
+            out[2 * count] = (uint32_t)a;
+            out[2 * count + 1] = (uint32_t)b;
+            count++;
+        }
+    }
+    return count;
+}
+
+static int pair_cmp(const void *pa, const void *pb) {
+    const uint32_t *a = pa, *b = pb;
+    if (a[0] != b[0]) return a[0] < b[0] ? -1 : 1;
+    return a[1] < b[1] ? -1 : a[1] > b[1];
+}
+
+static void test_ghosts(void) {
+    enum { N = 250, GHOSTS = 100, STEPS = 12, CAP = 20000 };
+    double x[3 * N], v[3 * N];
+    uint32_t *want = malloc(2 * CAP * sizeof *want), *got = malloc(2 * CAP * sizeof *got);
+    for (int algorithm = 0; algorithm <= 3; algorithm++) {
+        for (int mode = 0; mode < 4; mode++) {
+            bool newton = mode & 1;
+            unsigned seed = 21u;
+            for (int k = 0; k < 3 * N; k++) {
+                x[k] = lcg(&seed) * 6.0;
+                v[k] = (lcg(&seed) - 0.5) * 0.04;
+            }
+            octocell_options o = octocell_options_default(1.2);
+            o.algorithm = (octocell_algorithm)algorithm;
+            o.ghosts = GHOSTS;
+            o.newton = newton;
+            o.skin = mode & 2 ? 0.3 : 0.0;
+            octocell_neighbor_list list = {0};
+            for (int step = 0; step < STEPS; step++) {
+                CHECK(octocell_neighbors(x, N, NULL, NULL, &o, &list) == OCTOCELL_OK);
+                size_t n_want = ghost_oracle(x, N, GHOSTS, newton, 1.2, want);
+                CHECK(list.length == n_want);
+                for (size_t p = 0; p < list.length && p < CAP; p++) {
+                    uint32_t i = list.pairs[2 * p], j = list.pairs[2 * p + 1];
+                    bool both_owned = i < N - GHOSTS && j < N - GHOSTS;
+                    got[2 * p] = both_owned && j < i ? j : i; /* owned-owned: either orientation */
+                    got[2 * p + 1] = both_owned && j < i ? i : j;
+                }
+                qsort(got, list.length, 2 * sizeof *got, pair_cmp);
+                CHECK(list.length == n_want && memcmp(got, want, 2 * n_want * sizeof *got) == 0);
+                for (int k = 0; k < 3 * N; k++) x[k] += v[k];
+            }
+            CHECK(o.skin == 0.0 ? octocell_rebuild_count(&list) == STEPS : octocell_rebuild_count(&list) < STEPS);
+            /* Bad ghost input: a clear status, the list untouched. */
+            size_t length = list.length;
+            const uint32_t *pairs = list.pairs;
+            o.ghosts = N + 1;
+            CHECK(octocell_neighbors(x, N, NULL, NULL, &o, &list) == OCTOCELL_INVALID_GHOSTS);
+            CHECK(strstr(octocell_last_error(), "ghosts") != NULL);
+            o.ghosts = GHOSTS;
+            const double box[9] = {6, 0, 0, 0, 6, 0, 0, 0, 6};
+            const bool periodic[3] = {false, true, false};
+            CHECK(octocell_neighbors(x, N, box, periodic, &o, &list) == OCTOCELL_INVALID_GHOSTS);
+            CHECK(strstr(octocell_last_error(), "open box") != NULL);
+            CHECK(list.length == length && list.pairs == pairs);
+            octocell_neighbor_list_free(&list);
+        }
+    }
+    free(want);
+    free(got);
+}
+
 int main(void) {
     octocell_options d = octocell_options_default(2.5);
     CHECK(d.cutoff == 2.5 && !d.full && !d.inclusive && d.algorithm == OCTOCELL_AUTO);
     CHECK(d.return_shifts && !d.return_distances && !d.return_vectors && d.n_threads == 0 && d.skin == 0.0 && d.leaf_divisions == 1);
+    CHECK(d.ghosts == 0 && !d.newton);
     CHECK(strlen(octocell_version()) > 0);
     test_against_brute_force();
     test_errors_leave_the_list_untouched();
@@ -380,6 +463,7 @@ int main(void) {
     test_visitor();
     test_threads_and_reuse();
     test_verlet_skin();
+    test_ghosts();
     printf("capi: %d passed, %d failed\n", checks - failures, failures);
     return failures == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
 }

@@ -103,3 +103,31 @@ def test_verlet_skin_matches_ase_along_a_trajectory_with_fewer_searches():
     assert 2 <= nl.rebuilds < steps
     with pytest.raises(ValueError, match="skin"):
         octocell.NeighborList(cutoff=1.0, skin=-1.0).compute(x, cell, True)
+
+
+def test_ghost_images_give_the_periodic_pairs_of_ase():
+    # The 26 periodic images of every point as ghosts in an open box: the owned-ghost pairs are
+    # ASE's periodic pairs (S != 0); with newton on, one of each (i, j, S), (j, i, -S).
+    x, cell = system(n=200, side=7.0, seed=8)
+    atoms = Atoms("Ar%d" % len(x), positions=x, cell=cell, pbc=True)
+    i, j, S = ase_neighbor_list("ijS", atoms, 1.8)
+    want_images = {(a, b, tuple(s)) for a, b, s in zip(i, j, S) if any(s)}
+    want_owned = {(min(a, b), max(a, b)) for a, b, s in zip(i, j, S) if not any(s)}
+    shifts = [np.array(s) for s in np.ndindex(3, 3, 3) if s != (1, 1, 1)]
+    ghosts = np.concatenate([x + (s - 1) @ cell for s in shifts])
+    ghost_of = [(g % len(x), tuple(shifts[g // len(x)] - 1)) for g in range(len(ghosts))]
+    points = np.concatenate([x, ghosts])
+    for newton in (False, True):
+        nl = octocell.NeighborList(cutoff=1.8, full=False, newton=newton)
+        a, b = nl.compute(points, np.zeros((3, 3)), False, "ij", ghosts=len(ghosts))
+        assert (a < len(x)).all(), "a ghost never comes first"
+        owned = {(min(p, q), max(p, q)) for p, q in zip(a, b) if q < len(x)}
+        images = [(p,) + ghost_of[q - len(x)] for p, q in zip(a, b) if q >= len(x)]
+        assert owned == want_owned
+        if newton:
+            assert len(images) == len(want_images) // 2 and set(images) <= want_images
+            assert {(q, p, tuple(-np.array(s))) for p, q, s in images} | set(images) == want_images
+        else:
+            assert len(images) == len(want_images) and set(images) == want_images
+    with pytest.raises(ValueError, match="open box"):
+        octocell.NeighborList(cutoff=1.0).compute(points, cell, True, ghosts=10)

@@ -1,0 +1,93 @@
+//! Ghost atoms of a domain-decomposed MPI code: the first points are owned by this process,
+//! the last `Options::ghosts` are copies of atoms owned elsewhere (periodic images included),
+//! supplied by the caller.
+//!
+//! Which pairs a search returns then:
+//! - owned-owned pairs as always (one orientation in a half list);
+//! - no ghost-ghost pair;
+//! - owned-ghost pairs oriented (owned, ghost): all of them with `newton` off (each process
+//!   computes the pairs that cross its boundary, LAMMPS's `newton off`), or with `newton` on
+//!   only those where the ghost lies above the owned point by [`ghost_is_above`]: the vector
+//!   from owned to ghost is then the negative of the one the other process sees, so exactly
+//!   one of the two processes keeps the pair and the union over processes holds it once.
+//!
+//! One sink does it all, wrapped around every search and every Verlet filter, so every
+//! algorithm and traversal follows the same rule.
+
+use crate::error::Error;
+use crate::kernel::PairSink;
+use crate::options::Options;
+use crate::simulation_box::SimulationBox;
+use std::ops::ControlFlow;
+
+/// The newton-on rule of an owned-ghost pair with vector r = x_ghost - x_owned: the ghost is
+/// kept when r is lexicographically positive in (z, y, x), the rule of LAMMPS's
+/// `half/bin/newton` lists. The other process sees -r, so exactly one side keeps a pair unless
+/// r = 0 (coincident points, which neither keeps).
+///
+/// ```
+/// use octocell::ghost_is_above;
+/// assert!(ghost_is_above([-1.0, -1.0, 0.5]));
+/// assert!(!ghost_is_above([1.0, 1.0, -0.5]));
+/// assert!(ghost_is_above([-1.0, 0.5, 0.0]) && ghost_is_above([0.5, 0.0, 0.0]));
+/// assert!(!ghost_is_above([0.0; 3]));
+/// ```
+#[inline(always)]
+pub fn ghost_is_above(r: [f64; 3]) -> bool {
+    if r[2] != 0.0 {
+        return r[2] > 0.0;
+    }
+    if r[1] != 0.0 {
+        return r[1] > 0.0;
+    }
+    r[0] > 0.0
+}
+
+/// The ghost checks: no more ghosts than points, and no periodic axis (images arrive as
+/// ghosts).
+pub(crate) fn validate_ghosts(points: usize, simbox: &SimulationBox, options: &Options) -> Result<(), Error> {
+    if options.ghosts == 0 {
+        return Ok(());
+    }
+    if options.ghosts > points {
+        return Err(Error::TooManyGhosts { ghosts: options.ghosts, points });
+    }
+    if simbox.periodic().iter().any(|&p| p) {
+        return Err(Error::GhostsInPeriodicBox);
+    }
+    Ok(())
+}
+
+/// Applies the ghost rule to the pairs found and hands the rest on. Without ghosts every index
+/// is below `n_local` and each pair passes through one comparison.
+pub(crate) struct GhostSink<'a, S> {
+    n_local: u32,
+    newton: bool,
+    inner: &'a mut S,
+}
+
+impl<'a, S: PairSink> GhostSink<'a, S> {
+    pub fn new(points: usize, options: &Options, inner: &'a mut S) -> Self {
+        let n_local = if options.ghosts == 0 { u32::MAX } else { (points - options.ghosts) as u32 };
+        GhostSink { n_local, newton: options.newton, inner }
+    }
+}
+
+impl<S: PairSink> PairSink for GhostSink<'_, S> {
+    #[inline(always)]
+    fn pair(&mut self, i: u32, j: u32, shift: [i32; 3], r: [f64; 3], d2: f64) -> ControlFlow<()> {
+        let (i_owned, j_owned) = (i < self.n_local, j < self.n_local);
+        if i_owned && j_owned {
+            return self.inner.pair(i, j, shift, r, d2);
+        }
+        if !i_owned && !j_owned {
+            return ControlFlow::Continue(());
+        }
+        // Ghost mode has no periodic axis: shifts are zero, so orienting is negating r.
+        let (i, j, r) = if i_owned { (i, j, r) } else { (j, i, [-r[0], -r[1], -r[2]]) };
+        if self.newton && !ghost_is_above(r) {
+            return ControlFlow::Continue(());
+        }
+        self.inner.pair(i, j, shift, r, d2)
+    }
+}
