@@ -142,6 +142,8 @@ pub(crate) struct Candidates {
     vz: Vec<f64>,
     slot: Vec<u32>,
     shift: Vec<[i32; 3]>,
+    /// The half-stencil neighbours of the current leaf, when they are walked twice (ghosts).
+    neighbors: Vec<(u32, [i32; 3])>,
     /// Distance tests and leaf visits (a leaf and each of its neighbours) since the last
     /// `reset_counts`.
     pub tests: u64,
@@ -178,10 +180,13 @@ impl Candidates {
         [&self.x, &self.y, &self.z, &self.vx, &self.vy, &self.vz].iter().map(|v| vec_bytes(v)).sum::<usize>()
             + vec_bytes(&self.slot)
             + vec_bytes(&self.shift)
+            + vec_bytes(&self.neighbors)
     }
 }
 
-/// Tests the leaves in `leaves` against themselves and their half-stencil neighbours.
+/// Tests the leaves in `leaves` against themselves and their half-stencil neighbours. With
+/// ghosts, a ghost point is tested against owned candidates only (ghost-ghost pairs are never
+/// wanted): see `search_leaves_with_ghosts`.
 pub(crate) fn search_leaves<L: LeafSet + ?Sized, S: PairSink>(
     binning: &Binning,
     set: &L,
@@ -189,6 +194,9 @@ pub(crate) fn search_leaves<L: LeafSet + ?Sized, S: PairSink>(
     candidates: &mut Candidates,
     sink: &mut S,
 ) -> ControlFlow<()> {
+    if binning.owned != u32::MAX {
+        return search_leaves_with_ghosts(binning, set, leaves, candidates, sink);
+    }
     let sorted = set.sorted();
     let frame = binning.frame();
     let limit = binning.squared_limit();
@@ -214,15 +222,71 @@ pub(crate) fn search_leaves<L: LeafSet + ?Sized, S: PairSink>(
         for si in ra.clone() {
             // Within the leaf only the later points: i < j.
             let first = si - ra.start + 1;
-            point_against_candidates(sorted, si, candidates, first, limit, &mut scratch, sink)?;
+            point_against_candidates(sorted, si, candidates, first..candidates.x.len(), limit, &mut scratch, sink)?;
         }
     }
     ControlFlow::Continue(())
 }
 
+/// The leaf loop with ghosts. Points keep their input order within a leaf (the counting sort
+/// is stable), so each leaf holds its owned points first and its ghosts after. The candidates
+/// are gathered as [the leaf's own points][the neighbours' owned points][the neighbours'
+/// ghosts]: an owned point is tested against all later candidates, a ghost only against the
+/// neighbours' owned points (the leaf's owned points met it already, as the earlier side).
+fn search_leaves_with_ghosts<L: LeafSet + ?Sized, S: PairSink>(
+    binning: &Binning,
+    set: &L,
+    leaves: Range<usize>,
+    candidates: &mut Candidates,
+    sink: &mut S,
+) -> ControlFlow<()> {
+    let sorted = set.sorted();
+    let frame = binning.frame();
+    let limit = binning.squared_limit();
+    let owned_end = |r: Range<usize>| r.start + sorted.order[r].partition_point(|&i| i < binning.owned);
+    let mut scratch = Scratch { d2: [0.0; BLOCK], hits: [0; BLOCK] };
+    let mut neighbors = std::mem::take(&mut candidates.neighbors);
+    for a in leaves {
+        let ra = sorted.range(a);
+        if ra.is_empty() {
+            continue;
+        }
+        neighbors.clear();
+        let _ = set.for_each_half_neighbor(binning, a, |b, shift| {
+            neighbors.push((b, shift));
+            ControlFlow::Continue(())
+        });
+        let a_owned = owned_end(ra.clone());
+        candidates.clear();
+        candidates.extend(sorted, ra.clone(), [0; 3], [0.0; 3]);
+        for &(b, shift) in &neighbors {
+            let rb = sorted.range(b as usize);
+            candidates.extend(sorted, rb.start..owned_end(rb), shift, frame.shift_vector(shift));
+        }
+        let owned_candidates = candidates.x.len();
+        if a_owned > ra.start {
+            // Only the leaf's owned points meet the neighbours' ghosts.
+            for &(b, shift) in &neighbors {
+                let rb = sorted.range(b as usize);
+                candidates.extend(sorted, owned_end(rb.clone())..rb.end, shift, frame.shift_vector(shift));
+            }
+        }
+        let total = candidates.x.len();
+        candidates.visits += 1 + neighbors.len() as u64;
+        for si in ra.clone() {
+            let first = si - ra.start + 1;
+            let run = if si < a_owned { first..total } else { ra.len()..owned_candidates };
+            candidates.tests += run.len() as u64;
+            point_against_candidates(sorted, si, candidates, run, limit, &mut scratch, sink)?;
+        }
+    }
+    candidates.neighbors = neighbors;
+    ControlFlow::Continue(())
+}
+
 /// Candidates tested per block: squared distances first (a loop the compiler vectorises),
 /// then the accepted ones are gathered without branches and handed to the sink.
-const BLOCK: usize = 64;
+pub(crate) const BLOCK: usize = 64;
 
 /// Per-block buffers, reused across calls (zeroing them per point would cost more than the
 /// distance tests).
@@ -231,21 +295,21 @@ struct Scratch {
     hits: [u32; BLOCK],
 }
 
-/// Sorted point `si` against the gathered candidates from index `first` on.
+/// Sorted point `si` against the gathered candidates in `run`.
 #[inline(always)]
 fn point_against_candidates<S: PairSink>(
     sorted: &SortedPoints,
     si: usize,
     c: &Candidates,
-    first: usize,
+    run: Range<usize>,
     limit: f64,
     scratch: &mut Scratch,
     sink: &mut S,
 ) -> ControlFlow<()> {
     let xi = sorted.point(si);
     let Scratch { d2, hits } = scratch;
-    let total = c.x.len();
-    let mut start = first;
+    let total = run.end;
+    let mut start = run.start;
     while start < total {
         let end = (start + BLOCK).min(total);
         let range = start..end;
@@ -269,7 +333,7 @@ fn point_against_candidates<S: PairSink>(
 
 /// Indices of the squared distances within the limit, gathered without branches.
 #[inline(always)]
-fn gather_hits(d2: &[f64], limit: f64, hits: &mut [u32; BLOCK]) -> usize {
+pub(crate) fn gather_hits(d2: &[f64], limit: f64, hits: &mut [u32; BLOCK]) -> usize {
     let mut n = 0;
     for (k, &d) in d2.iter().enumerate() {
         hits[n & (BLOCK - 1)] = k as u32;

@@ -197,7 +197,7 @@ impl NeighborSearch {
         }
         // Search into the candidates' storage (reusing its buffers), keeping the caller's list.
         std::mem::swap(&mut self.list, &mut self.verlet.candidates);
-        let result = self.search_into_list(points, simbox, &Verlet::build_options(options));
+        let result = self.search_into_list(points, simbox, &Verlet::build_options(options, simbox));
         std::mem::swap(&mut self.list, &mut self.verlet.candidates);
         if result.is_err() {
             self.verlet.clear();
@@ -298,6 +298,7 @@ impl NeighborSearch {
     ) -> Result<(Algorithm, usize), Error> {
         validate_ghosts(points.len(), simbox, options)?;
         self.binning.prepare(points, simbox, options.cutoff, options.inclusive, options.leaf_divisions)?;
+        self.binning.owned = if options.ghosts == 0 { u32::MAX } else { (points.len() - options.ghosts) as u32 };
         let algorithm = match options.algorithm {
             Algorithm::Auto => auto_choice(&self.binning),
             a => a,

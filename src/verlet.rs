@@ -9,7 +9,7 @@
 
 use crate::binning::squared_limit;
 use crate::ghosts::GhostSink;
-use crate::kernel::{norm2, pair_vector, PairSink};
+use crate::kernel::{gather_hits, norm2, pair_vector, PairSink, BLOCK};
 use crate::list::NeighborList;
 use crate::memory::vec_bytes;
 use crate::options::Options;
@@ -62,15 +62,15 @@ impl Verlet {
         largest[0] + largest[1] > options.skin - ROUNDING_MARGIN * built.scale
     }
 
-    /// The options of the candidate search: a half list with shifts at cutoff + skin,
-    /// inclusive, with every owned-ghost pair (the newton rule depends on the current
-    /// positions, so the filter applies it).
-    pub fn build_options(options: &Options) -> Options {
+    /// The options of the candidate search: a half list at cutoff + skin, inclusive, with
+    /// shifts when an axis is periodic, with every owned-ghost pair (the newton rule depends on
+    /// the current positions, so the filter applies it).
+    pub fn build_options(options: &Options, simbox: &SimulationBox) -> Options {
         Options {
             cutoff: options.cutoff + options.skin,
             full: false,
             inclusive: true,
-            return_shifts: true,
+            return_shifts: simbox.periodic().iter().any(|&p| p),
             return_distances: false,
             return_vectors: false,
             skin: 0.0,
@@ -118,17 +118,43 @@ impl Verlet {
         let mut sink = GhostSink::new(points.len(), options, sink);
         let limit = squared_limit(options.cutoff * options.cutoff, options.inclusive);
         let pairs = &self.candidates.pairs()[range.clone()];
-        let shifts = &self.candidates.shifts().expect("candidates keep shifts")[range];
-        for (&[i, j], &s) in pairs.iter().zip(shifts) {
-            let v = if s == [0; 3] { [0.0; 3] } else { built.frame.shift_vector(s) };
-            let r = pair_vector(points[i as usize], points[j as usize], v);
-            let d2 = norm2(r);
-            if d2 <= limit {
-                sink.pair(i, j, s, r, d2)?;
-            }
+        match self.candidates.shifts() {
+            Some(shifts) => filter_blocks::<true, _>(points, &built.frame, pairs, &shifts[range], limit, &mut sink),
+            None => filter_blocks::<false, _>(points, &built.frame, pairs, &[], limit, &mut sink),
         }
-        ControlFlow::Continue(())
     }
+}
+
+/// The filter over blocks of candidates: squared distances first, then the accepted ones
+/// gathered without branches (about a third of the candidates fail, too many for a branch to
+/// predict) and handed to the sink. Without a periodic axis every shift is zero and none is
+/// stored.
+fn filter_blocks<const PERIODIC: bool, S: PairSink>(
+    points: &[[f64; 3]],
+    frame: &Frame,
+    pairs: &[[u32; 2]],
+    shifts: &[[i32; 3]],
+    limit: f64,
+    sink: &mut S,
+) -> ControlFlow<()> {
+    let mut r = [[0.0; 3]; BLOCK];
+    let mut d2 = [0.0; BLOCK];
+    let mut hits = [0; BLOCK];
+    for (b, pairs) in pairs.chunks(BLOCK).enumerate() {
+        let shifts = if PERIODIC { &shifts[b * BLOCK..b * BLOCK + pairs.len()] } else { &[] };
+        for (k, &[i, j]) in pairs.iter().enumerate() {
+            let v = if PERIODIC { frame.shift_vector(shifts[k]) } else { [0.0; 3] };
+            r[k] = pair_vector(points[i as usize], points[j as usize], v);
+            d2[k] = norm2(r[k]);
+        }
+        let n = gather_hits(&d2[..pairs.len()], limit, &mut hits);
+        for &k in &hits[..n] {
+            let k = k as usize;
+            let [i, j] = pairs[k];
+            sink.pair(i, j, if PERIODIC { shifts[k] } else { [0; 3] }, r[k], d2[k])?;
+        }
+    }
+    ControlFlow::Continue(())
 }
 
 /// Same periodicity and the same periodic rows (open rows are ignored everywhere).
