@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # Installs what building and testing octocell needs on a fresh Debian machine, skipping what is
-# there: cmake (chemfiles' C++ core), a C/C++ compiler, valgrind (C tests), LAMMPS (reference
-# lists), ASE, numpy and pytest (Python tests), matplotlib (plots of the examples and docs), and
+# there: cmake (chemfiles' C++ core, the installable package), pkg-config, a C/C++ compiler,
+# valgrind (C tests), LAMMPS with Open MPI (reference lists, the fix external example), ASE, numpy and pytest (Python tests), matplotlib (plots of the examples and docs), and
 # the pinned cbindgen (header drift check).
 set -euo pipefail
 CBINDGEN_VERSION=0.29.4
-APT_PACKAGES=(cmake gcc g++ valgrind python3 lammps liblammps-dev python3-lammps)
+APT_PACKAGES=(cmake pkg-config gcc g++ valgrind python3 lammps liblammps-dev python3-lammps openmpi-bin libopenmpi-dev)
 PIP_PACKAGES=(numpy ase pytest matplotlib)
 
 need=()

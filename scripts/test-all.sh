@@ -34,6 +34,11 @@ RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
 step "C tests"
 tests/c/run.sh
 
+step "install the C package, build the examples against it, LAMMPS fix external on 1 and 2 ranks"
+start=$(date +%s)
+tests/install/run.sh
+echo "install and examples took $(( $(date +%s) - start )) s"
+
 step "Python front end (pip install of python/, then pytest)"
 python3 -m pip install -q --disable-pip-version-check ./python
 python3 -m pytest -q tests/python python/octocell --doctest-modules -p no:cacheprovider

@@ -19,7 +19,8 @@
 //       the same start run twice, by lj/cut and by octocell through fix external: the
 //       potential energy and pressure of each step compared.
 //   lammps_octocell time   [--cells 20] [--steps 1000]
-//       time per step of both runs, with the callback's cost split out.
+//       time per step of lj/cut (newton on and off) and of octocell, run in turn over three
+//       rounds (the fastest of each reported), with the callback's cost split out.
 //
 // Fix external returns forces for owned atoms only, so the force runs use `newton off`: each
 // rank computes every pair that crosses its boundary, counting half its energy and virial.
@@ -384,9 +385,8 @@ int run_energy(const Settings &s, int rank, int ranks) {
     return ok ? EXIT_SUCCESS : EXIT_FAILURE;
 }
 
-// Seconds of a timed run after a warm-up.
+// Seconds of `run steps` on every rank.
 double timed_run(void *lmp, int steps) {
-    lammps_command(lmp, "run 100");
     MPI_Barrier(MPI_COMM_WORLD);
     const double t0 = MPI_Wtime();
     lammps_command(lmp, ("run " + std::to_string(steps)).c_str());
@@ -394,42 +394,48 @@ double timed_run(void *lmp, int steps) {
     return MPI_Wtime() - t0;
 }
 
+// The three runs side by side: each warmed up by 100 steps, then timed in turn over several
+// rounds (the machine is shared: the fastest round of each is reported).
 int run_time(const Settings &s, int rank, int ranks) {
-    double native[2] = {0, 0};
-    for (int newton = 0; newton < 2; newton++) {
-        Context c;
-        void *lmp = open_lammps(s, Forces::native, newton == 1, c);
-        native[newton] = timed_run(lmp, s.steps);
-        close_lammps(lmp, c);
+    constexpr int rounds = 3;
+    Context contexts[3];
+    void *lmp[3] = {open_lammps(s, Forces::native, true, contexts[0]),
+                    open_lammps(s, Forces::native, false, contexts[1]),
+                    open_lammps(s, Forces::octocell, false, contexts[2])};
+    for (void *l : lmp) lammps_command(l, "run 100");
+    double best[3] = {1e300, 1e300, 1e300}, search = 0, force = 0;
+    long builds = 0;
+    Context &c = contexts[2];
+    for (int round = 0; round < rounds; round++) {
+        for (int k = 0; k < 3; k++) {
+            c.search_seconds = c.force_seconds = 0;
+            const long builds0 = octocell_rebuild_count(&c.list);
+            const double seconds = timed_run(lmp[k], s.steps);
+            if (seconds < best[k]) {
+                best[k] = seconds;
+                if (k == 2) {
+                    search = reduce_max(c.search_seconds);
+                    force = reduce_max(c.force_seconds);
+                    builds = octocell_rebuild_count(&c.list) - builds0;
+                }
+            }
+        }
     }
-    Context c;
-    void *lmp = open_lammps(s, Forces::octocell, false, c);
-    c.search_seconds = c.force_seconds = 0;
-    c.calls = 0;
-    lammps_command(lmp, "run 100");
-    c.search_seconds = c.force_seconds = 0;
-    const long builds0 = octocell_rebuild_count(&c.list);
-    MPI_Barrier(MPI_COMM_WORLD);
-    const double t0 = MPI_Wtime();
-    lammps_command(lmp, ("run " + std::to_string(s.steps)).c_str());
-    MPI_Barrier(MPI_COMM_WORLD);
-    const double external = MPI_Wtime() - t0;
-    const double search = reduce_max(c.search_seconds), force = reduce_max(c.force_seconds);
-    const long builds = octocell_rebuild_count(&c.list) - builds0;
-    const double natoms = lammps_get_natoms(lmp);
-    const int ghosts = nghost(lmp);
-    close_lammps(lmp, c);
+    MPI_Bcast(best, 3, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    const double natoms = lammps_get_natoms(lmp[2]);
+    const int ghosts = nghost(lmp[2]);
+    for (int k = 0; k < 3; k++) close_lammps(lmp[k], contexts[k]);
     if (rank == 0) {
         const double ms = 1e3 / s.steps;
-        std::printf("time, %d rank(s), %.0f atoms (rank 0: %d ghosts), %d steps, ms per step:\n", ranks, natoms,
-                    ghosts, s.steps);
-        std::printf("  LAMMPS lj/cut newton on  %.3f\n", native[1] * ms);
-        std::printf("  LAMMPS lj/cut newton off %.3f\n", native[0] * ms);
+        std::printf("time, %d rank(s), %.0f atoms (rank 0: %d ghosts), %d steps, fastest of %d rounds, ms per step:\n",
+                    ranks, natoms, ghosts, s.steps, rounds);
+        std::printf("  LAMMPS lj/cut newton on  %.3f\n", best[0] * ms);
+        std::printf("  LAMMPS lj/cut newton off %.3f\n", best[1] * ms);
         std::printf("  octocell fix external    %.3f  (callback: octocell list %.3f, LJ force loop %.3f; %ld list "
                     "builds on rank 0)\n",
-                    external * ms, search * ms, force * ms, builds);
-        std::printf("  ratio octocell / lj/cut newton on %.2f, / newton off %.2f\n", external / native[1],
-                    external / native[0]);
+                    best[2] * ms, search * ms, force * ms, builds);
+        std::printf("  ratio octocell / lj/cut newton on %.2f, / newton off %.2f\n", best[2] / best[0],
+                    best[2] / best[1]);
     }
     return EXIT_SUCCESS;
 }
