@@ -1,8 +1,8 @@
 //! Times one search of a dense Lennard-Jones liquid (32,000 particles on a jittered fcc
 //! lattice, density 0.8442, cutoff 2.5, periodic cube, half list with shifts) with the octree
-//! and the grid, 1 and 2 threads: the median of 7 searches each.
+//! and the grid, 1 and 2 threads, taking turns for 15 rounds: the fastest and the median.
 //!
-//! cargo run --release --example dense_liquid
+//! cargo run --release --example dense_liquid [ROUNDS]
 use octocell::{Algorithm, NeighborSearch, Options, SimulationBox};
 use std::time::Instant;
 
@@ -31,25 +31,31 @@ fn main() {
     }
     let simbox = SimulationBox::cubic(side);
     println!("{} points, box {side:.3}", points.len());
-    for algorithm in [Algorithm::Octree, Algorithm::Grid] {
-        for n_threads in [1, 2] {
-            let mut search = NeighborSearch::new();
+    // The four configurations take turns, round after round, so that the machine's drifts
+    // fall on all of them alike; the fastest and the median round of each are reported.
+    let configs: Vec<(Algorithm, usize)> =
+        [Algorithm::Octree, Algorithm::Grid].into_iter().flat_map(|a| [(a, 1), (a, 2)]).collect();
+    let mut searches: Vec<NeighborSearch> = configs.iter().map(|_| NeighborSearch::new()).collect();
+    let mut times = vec![Vec::new(); configs.len()];
+    let rounds: usize = std::env::args().nth(1).and_then(|r| r.parse().ok()).unwrap_or(15);
+    for _ in 0..rounds {
+        for (k, &(algorithm, n_threads)) in configs.iter().enumerate() {
             let options = Options { algorithm, n_threads, ..Options::new(2.5) };
-            let mut times = Vec::new();
-            for _ in 0..7 {
-                let t = Instant::now();
-                search.compute(&points, &simbox, &options).unwrap();
-                times.push(t.elapsed().as_secs_f64() * 1e3);
-            }
-            times.sort_by(f64::total_cmp);
-            let list = search.list();
-            println!(
-                "{algorithm:?} {n_threads} thread(s): {} pairs, median {:.2} ms, cell_bytes {}, search_bytes {}",
-                list.len(),
-                times[3],
-                list.cell_bytes(),
-                list.search_bytes()
-            );
+            let t = Instant::now();
+            searches[k].compute(&points, &simbox, &options).unwrap();
+            times[k].push(t.elapsed().as_secs_f64() * 1e3);
         }
+    }
+    for (k, &(algorithm, n_threads)) in configs.iter().enumerate() {
+        times[k].sort_by(f64::total_cmp);
+        let list = searches[k].list();
+        println!(
+            "{algorithm:?} {n_threads} thread(s): {} pairs, fastest {:.2} ms, median {:.2} ms, cell_bytes {}, search_bytes {}",
+            list.len(),
+            times[k][0],
+            times[k][rounds / 2],
+            list.cell_bytes(),
+            list.search_bytes()
+        );
     }
 }

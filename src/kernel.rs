@@ -128,21 +128,26 @@ pub(crate) trait LeafSet: Sync {
     ) -> ControlFlow<()>;
 }
 
-/// The points of a leaf and of its half-stencil neighbours gathered in one contiguous run,
-/// each with its leaf-level shift: every point of the leaf is then tested against one long run
-/// (a vectorised loop) instead of a dozen short ones.
+/// The points of a leaf and of its half-stencil neighbours gathered in one contiguous run:
+/// every point of the leaf is then tested against one long run (a vectorised loop) instead of
+/// a dozen short ones. Unshifted candidates come first; only those from periodic images
+/// (`shifted..`) carry a shift vector, so most candidates cost 28 bytes to gather, not 64, and
+/// their test skips the shift.
 #[derive(Debug, Default)]
 pub(crate) struct Candidates {
     x: Vec<f64>,
     y: Vec<f64>,
     z: Vec<f64>,
-    /// The shift vector of each candidate, added after the difference: (x_j - x_i) + v.
+    slot: Vec<u32>,
+    /// Number of unshifted candidates, which come first.
+    shifted: usize,
+    /// For candidates `shifted..` (indexed from `shifted`): the shift vector, added after the
+    /// difference, (x_j - x_i) + v, and the leaf-level shift.
     vx: Vec<f64>,
     vy: Vec<f64>,
     vz: Vec<f64>,
-    slot: Vec<u32>,
     shift: Vec<[i32; 3]>,
-    /// The half-stencil neighbours of the current leaf, when they are walked twice (ghosts).
+    /// The half-stencil neighbours of the current leaf, gathered in more than one pass.
     neighbors: Vec<(u32, [i32; 3])>,
     /// Distance tests and leaf visits (a leaf and each of its neighbours) since the last
     /// `reset_counts`.
@@ -162,18 +167,30 @@ impl Candidates {
         }
         self.slot.clear();
         self.shift.clear();
+        self.shifted = 0;
     }
 
+    fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Appends the sorted points `run` seen through leaf-level `shift` (vector `v`). Unshifted
+    /// runs must all come before shifted ones.
     fn extend(&mut self, sorted: &SortedPoints, run: Range<usize>, shift: [i32; 3], v: [f64; 3]) {
         self.x.extend_from_slice(&sorted.x[run.clone()]);
         self.y.extend_from_slice(&sorted.y[run.clone()]);
         self.z.extend_from_slice(&sorted.z[run.clone()]);
         let n = run.len();
-        self.vx.extend(std::iter::repeat_n(v[0], n));
-        self.vy.extend(std::iter::repeat_n(v[1], n));
-        self.vz.extend(std::iter::repeat_n(v[2], n));
         self.slot.extend(run.map(|s| s as u32));
-        self.shift.extend(std::iter::repeat_n(shift, n));
+        if shift == [0; 3] {
+            debug_assert!(self.shift.is_empty(), "unshifted candidates first");
+            self.shifted = self.x.len();
+        } else {
+            self.vx.extend(std::iter::repeat_n(v[0], n));
+            self.vy.extend(std::iter::repeat_n(v[1], n));
+            self.vz.extend(std::iter::repeat_n(v[2], n));
+            self.shift.extend(std::iter::repeat_n(shift, n));
+        }
     }
 
     pub fn bytes(&self) -> usize {
@@ -187,7 +204,39 @@ impl Candidates {
 /// Tests the leaves in `leaves` against themselves and their half-stencil neighbours. With
 /// ghosts, a ghost point is tested against owned candidates only (ghost-ghost pairs are never
 /// wanted): see `search_leaves_with_ghosts`.
+///
+/// On x86-64 CPUs with AVX2 the same code is compiled a second time with 256-bit vectors and
+/// picked at run time. Rust never fuses or reorders floating-point operations, so both give
+/// the same bits.
 pub(crate) fn search_leaves<L: LeafSet + ?Sized, S: PairSink>(
+    binning: &Binning,
+    set: &L,
+    leaves: Range<usize>,
+    candidates: &mut Candidates,
+    sink: &mut S,
+) -> ControlFlow<()> {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2.
+        return unsafe { search_leaves_avx2(binning, set, leaves, candidates, sink) };
+    }
+    search_leaves_any_cpu(binning, set, leaves, candidates, sink)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn search_leaves_avx2<L: LeafSet + ?Sized, S: PairSink>(
+    binning: &Binning,
+    set: &L,
+    leaves: Range<usize>,
+    candidates: &mut Candidates,
+    sink: &mut S,
+) -> ControlFlow<()> {
+    search_leaves_any_cpu(binning, set, leaves, candidates, sink)
+}
+
+#[inline(always)]
+fn search_leaves_any_cpu<L: LeafSet + ?Sized, S: PairSink>(
     binning: &Binning,
     set: &L,
     leaves: Range<usize>,
@@ -200,31 +249,38 @@ pub(crate) fn search_leaves<L: LeafSet + ?Sized, S: PairSink>(
     let sorted = set.sorted();
     let frame = binning.frame();
     let limit = binning.squared_limit();
-    let mut scratch = Scratch { d2: [0.0; BLOCK], hits: [0; BLOCK] };
+    let mut scratch = Scratch { d2: [0.0; BLOCK] };
+    let mut neighbors = std::mem::take(&mut candidates.neighbors);
     for a in leaves {
         let ra = sorted.range(a);
         if ra.is_empty() {
             continue;
         }
-        // The leaf's own points first (unshifted), then its neighbours' (a leaf may be its own
-        // periodic image: then i = j is a pair too).
-        candidates.clear();
-        candidates.extend(sorted, ra.clone(), [0; 3], [0.0; 3]);
-        let mut visits = 1;
+        neighbors.clear();
         let _ = set.for_each_half_neighbor(binning, a, |b, shift| {
-            candidates.extend(sorted, sorted.range(b as usize), shift, frame.shift_vector(shift));
-            visits += 1;
+            neighbors.push((b, shift));
             ControlFlow::Continue(())
         });
-        let (own, total) = (ra.len() as u64, candidates.x.len() as u64);
-        candidates.visits += visits;
+        // The leaf's own points first, then its neighbours' unshifted, then through periodic
+        // faces (a leaf may be its own periodic image: then i = j is a pair too).
+        candidates.clear();
+        candidates.extend(sorted, ra.clone(), [0; 3], [0.0; 3]);
+        for &(b, shift) in neighbors.iter().filter(|(_, s)| *s == [0; 3]) {
+            candidates.extend(sorted, sorted.range(b as usize), shift, [0.0; 3]);
+        }
+        for &(b, shift) in neighbors.iter().filter(|(_, s)| *s != [0; 3]) {
+            candidates.extend(sorted, sorted.range(b as usize), shift, frame.shift_vector(shift));
+        }
+        let (own, total) = (ra.len() as u64, candidates.len() as u64);
+        candidates.visits += 1 + neighbors.len() as u64;
         candidates.tests += own * total - own * (own + 1) / 2;
         for si in ra.clone() {
             // Within the leaf only the later points: i < j.
             let first = si - ra.start + 1;
-            point_against_candidates(sorted, si, candidates, first..candidates.x.len(), limit, &mut scratch, sink)?;
+            point_against_candidates(sorted, si, candidates, first..candidates.len(), limit, &mut scratch, sink)?;
         }
     }
+    candidates.neighbors = neighbors;
     ControlFlow::Continue(())
 }
 
@@ -233,6 +289,7 @@ pub(crate) fn search_leaves<L: LeafSet + ?Sized, S: PairSink>(
 /// are gathered as [the leaf's own points][the neighbours' owned points][the neighbours'
 /// ghosts]: an owned point is tested against all later candidates, a ghost only against the
 /// neighbours' owned points (the leaf's owned points met it already, as the earlier side).
+#[inline(always)]
 fn search_leaves_with_ghosts<L: LeafSet + ?Sized, S: PairSink>(
     binning: &Binning,
     set: &L,
@@ -241,10 +298,9 @@ fn search_leaves_with_ghosts<L: LeafSet + ?Sized, S: PairSink>(
     sink: &mut S,
 ) -> ControlFlow<()> {
     let sorted = set.sorted();
-    let frame = binning.frame();
     let limit = binning.squared_limit();
     let owned_end = |r: Range<usize>| r.start + sorted.order[r].partition_point(|&i| i < binning.owned);
-    let mut scratch = Scratch { d2: [0.0; BLOCK], hits: [0; BLOCK] };
+    let mut scratch = Scratch { d2: [0.0; BLOCK] };
     let mut neighbors = std::mem::take(&mut candidates.neighbors);
     for a in leaves {
         let ra = sorted.range(a);
@@ -257,21 +313,22 @@ fn search_leaves_with_ghosts<L: LeafSet + ?Sized, S: PairSink>(
             ControlFlow::Continue(())
         });
         let a_owned = owned_end(ra.clone());
+        // Ghosts come with an open box: no neighbour is shifted.
         candidates.clear();
         candidates.extend(sorted, ra.clone(), [0; 3], [0.0; 3]);
         for &(b, shift) in &neighbors {
             let rb = sorted.range(b as usize);
-            candidates.extend(sorted, rb.start..owned_end(rb), shift, frame.shift_vector(shift));
+            candidates.extend(sorted, rb.start..owned_end(rb), shift, [0.0; 3]);
         }
-        let owned_candidates = candidates.x.len();
+        let owned_candidates = candidates.len();
         if a_owned > ra.start {
             // Only the leaf's owned points meet the neighbours' ghosts.
             for &(b, shift) in &neighbors {
                 let rb = sorted.range(b as usize);
-                candidates.extend(sorted, owned_end(rb.clone())..rb.end, shift, frame.shift_vector(shift));
+                candidates.extend(sorted, owned_end(rb.clone())..rb.end, shift, [0.0; 3]);
             }
         }
-        let total = candidates.x.len();
+        let total = candidates.len();
         candidates.visits += 1 + neighbors.len() as u64;
         for si in ra.clone() {
             let first = si - ra.start + 1;
@@ -285,17 +342,18 @@ fn search_leaves_with_ghosts<L: LeafSet + ?Sized, S: PairSink>(
 }
 
 /// Candidates tested per block: squared distances first (a loop the compiler vectorises),
-/// then the accepted ones are gathered without branches and handed to the sink.
+/// then a bit mask of the accepted ones, whose set bits are handed to the sink: no branch
+/// per candidate (most of them fail, too unpredictably for a branch predictor).
 pub(crate) const BLOCK: usize = 64;
 
-/// Per-block buffers, reused across calls (zeroing them per point would cost more than the
+/// Per-block buffer, reused across calls (zeroing it per point would cost more than the
 /// distance tests).
 struct Scratch {
     d2: [f64; BLOCK],
-    hits: [u32; BLOCK],
 }
 
-/// Sorted point `si` against the gathered candidates in `run`.
+/// Sorted point `si` against the gathered candidates in `run`: the unshifted ones, then those
+/// seen through periodic faces.
 #[inline(always)]
 fn point_against_candidates<S: PairSink>(
     sorted: &SortedPoints,
@@ -306,38 +364,68 @@ fn point_against_candidates<S: PairSink>(
     scratch: &mut Scratch,
     sink: &mut S,
 ) -> ControlFlow<()> {
+    let split = c.shifted.clamp(run.start, run.end);
+    point_against_run::<false, S>(sorted, si, c, run.start..split, limit, scratch, sink)?;
+    point_against_run::<true, S>(sorted, si, c, split..run.end, limit, scratch, sink)
+}
+
+/// Point `si` against candidates `run`, all unshifted or all shifted (`SHIFTED`), in blocks.
+#[inline(always)]
+fn point_against_run<const SHIFTED: bool, S: PairSink>(
+    sorted: &SortedPoints,
+    si: usize,
+    c: &Candidates,
+    run: Range<usize>,
+    limit: f64,
+    scratch: &mut Scratch,
+    sink: &mut S,
+) -> ControlFlow<()> {
     let xi = sorted.point(si);
-    let Scratch { d2, hits } = scratch;
-    let total = run.end;
-    let mut start = run.start;
-    while start < total {
-        let end = (start + BLOCK).min(total);
-        let range = start..end;
-        let (xs, ys, zs) = (&c.x[range.clone()], &c.y[range.clone()], &c.z[range.clone()]);
-        let (vx, vy, vz) = (&c.vx[range.clone()], &c.vy[range.clone()], &c.vz[range]);
-        for (k, d) in d2[..end - start].iter_mut().enumerate() {
-            *d = norm2(pair_vector(xi, [xs[k], ys[k], zs[k]], [vx[k], vy[k], vz[k]]));
+    let Scratch { d2 } = scratch;
+    // The shift columns are indexed from `c.shifted`.
+    let v = |m: usize| {
+        if SHIFTED {
+            let k = m - c.shifted;
+            [c.vx[k], c.vy[k], c.vz[k]]
+        } else {
+            [0.0; 3]
         }
-        let n = gather_hits(&d2[..end - start], limit, hits);
-        for &k in &hits[..n] {
-            let m = start + k as usize;
-            let r = pair_vector(xi, [c.x[m], c.y[m], c.z[m]], [c.vx[m], c.vy[m], c.vz[m]]);
+    };
+    let vector = |m: usize| {
+        let xj = [c.x[m], c.y[m], c.z[m]];
+        if SHIFTED {
+            pair_vector(xi, xj, v(m))
+        } else {
+            [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]]
+        }
+    };
+    let mut start = run.start;
+    while start < run.end {
+        let end = (start + BLOCK).min(run.end);
+        for (k, d) in d2[..end - start].iter_mut().enumerate() {
+            *d = norm2(vector(start + k));
+        }
+        let mut hits = hit_mask(&d2[..end - start], limit);
+        while hits != 0 {
+            let k = hits.trailing_zeros() as usize;
+            hits &= hits - 1;
+            let m = start + k;
             let sj = c.slot[m] as usize;
             let (i, j) = (sorted.order[si], sorted.order[sj]);
-            sink.pair(i, j, input_shift(&sorted.image, si, sj, c.shift[m]), r, d2[k as usize])?;
+            let shift = if SHIFTED { c.shift[m - c.shifted] } else { [0; 3] };
+            sink.pair(i, j, input_shift(&sorted.image, si, sj, shift), vector(m), d2[k])?;
         }
         start = end;
     }
     ControlFlow::Continue(())
 }
 
-/// Indices of the squared distances within the limit, gathered without branches.
+/// Bit k set when `d2[k]` is within the limit (at most `BLOCK` entries).
 #[inline(always)]
-pub(crate) fn gather_hits(d2: &[f64], limit: f64, hits: &mut [u32; BLOCK]) -> usize {
-    let mut n = 0;
+pub(crate) fn hit_mask(d2: &[f64], limit: f64) -> u64 {
+    let mut mask = 0u64;
     for (k, &d) in d2.iter().enumerate() {
-        hits[n & (BLOCK - 1)] = k as u32;
-        n += (d <= limit) as usize;
+        mask |= ((d <= limit) as u64) << k;
     }
-    n
+    mask
 }

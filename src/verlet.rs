@@ -9,7 +9,7 @@
 
 use crate::binning::squared_limit;
 use crate::ghosts::GhostSink;
-use crate::kernel::{gather_hits, norm2, pair_vector, PairSink, BLOCK};
+use crate::kernel::{hit_mask, norm2, pair_vector, PairSink, BLOCK};
 use crate::list::NeighborList;
 use crate::memory::vec_bytes;
 use crate::options::Options;
@@ -125,9 +125,9 @@ impl Verlet {
     }
 }
 
-/// The filter over blocks of candidates: squared distances first, then the accepted ones
-/// gathered without branches (about a third of the candidates fail, too many for a branch to
-/// predict) and handed to the sink. Without a periodic axis every shift is zero and none is
+/// The filter over blocks of candidates: squared distances first, then a bit mask of the
+/// accepted ones (about a third of the candidates fail, too many for a branch to predict),
+/// whose set bits are handed to the sink. Without a periodic axis every shift is zero and none is
 /// stored.
 fn filter_blocks<const PERIODIC: bool, S: PairSink>(
     points: &[[f64; 3]],
@@ -139,7 +139,6 @@ fn filter_blocks<const PERIODIC: bool, S: PairSink>(
 ) -> ControlFlow<()> {
     let mut r = [[0.0; 3]; BLOCK];
     let mut d2 = [0.0; BLOCK];
-    let mut hits = [0; BLOCK];
     for (b, pairs) in pairs.chunks(BLOCK).enumerate() {
         let shifts = if PERIODIC { &shifts[b * BLOCK..b * BLOCK + pairs.len()] } else { &[] };
         for (k, &[i, j]) in pairs.iter().enumerate() {
@@ -147,9 +146,10 @@ fn filter_blocks<const PERIODIC: bool, S: PairSink>(
             r[k] = pair_vector(points[i as usize], points[j as usize], v);
             d2[k] = norm2(r[k]);
         }
-        let n = gather_hits(&d2[..pairs.len()], limit, &mut hits);
-        for &k in &hits[..n] {
-            let k = k as usize;
+        let mut hits = hit_mask(&d2[..pairs.len()], limit);
+        while hits != 0 {
+            let k = hits.trailing_zeros() as usize;
+            hits &= hits - 1;
             let [i, j] = pairs[k];
             sink.pair(i, j, if PERIODIC { shifts[k] } else { [0; 3] }, r[k], d2[k])?;
         }

@@ -6,19 +6,27 @@ mod common;
 use common::{lcg, ALL_FORMS};
 use octocell::{Algorithm, NeighborSearch, Options, SimulationBox, Traversal};
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
 use std::sync::Mutex;
 
 struct Counting;
 static HELD: AtomicUsize = AtomicUsize::new(0);
-static CALLS: AtomicUsize = AtomicUsize::new(0);
 /// Tests share the global counters: run them one at a time.
 static SERIAL: Mutex<()> = Mutex::new(());
+thread_local! {
+    /// Allocations by this thread only: the test harness's other threads allocate meanwhile.
+    static CALLS_HERE: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count_here() {
+    let _ = CALLS_HERE.try_with(|c| c.set(c.get() + 1));
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         HELD.fetch_add(layout.size(), Relaxed);
-        CALLS.fetch_add(1, Relaxed);
+        count_here();
         System.alloc(layout)
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -28,7 +36,7 @@ unsafe impl GlobalAlloc for Counting {
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         HELD.fetch_add(new_size, Relaxed);
         HELD.fetch_sub(layout.size(), Relaxed);
-        CALLS.fetch_add(1, Relaxed);
+        count_here();
         System.realloc(ptr, layout, new_size)
     }
 }
@@ -112,11 +120,12 @@ fn a_repeated_search_allocates_nothing() {
             Options { algorithm, traversal, n_threads: 1, full: true, return_vectors: true, ..Options::new(2.5) };
         let mut search = NeighborSearch::new();
         search.compute(&points, &simbox, &options).unwrap();
-        let calls = CALLS.load(Relaxed);
+        let calls = CALLS_HERE.with(Cell::get);
         let moved: Vec<[f64; 3]> = points.iter().map(|p| [p[0] + 0.01, p[1], p[2] - 0.01]).collect();
         search.compute(&moved, &simbox, &options).unwrap();
         search.compute(&points, &simbox, &options).unwrap();
         // One allocation: `moved` itself.
-        assert_eq!(CALLS.load(Relaxed) - calls, 1, "{algorithm:?} {traversal:?}: allocations in steady state");
+        let allocations = CALLS_HERE.with(Cell::get) - calls;
+        assert_eq!(allocations, 1, "{algorithm:?} {traversal:?}: allocations in steady state");
     }
 }

@@ -1,0 +1,136 @@
+//! The native half of `scripts/benchmarks.py`: times one code on one system and prints one JSON
+//! line. Codes: octocell's `octree`, `grid`, `auto` (natively, as a Rust caller would) and the
+//! `linkcell` crate's `pairs_within` (the fastest dense peer; periodic boxes only).
+//!
+//! cargo run --release --example bench_native -- SYSTEM_DIR CODE THREADS REPEATS
+//!
+//! SYSTEM_DIR holds `positions.f64` (n x 3 little-endian doubles) and `system.txt` (`cutoff c`,
+//! `periodic a b c` as 0/1, `box` and the 9 entries, rows first). Every call is a half list with
+//! shifts. Reported: every call's milliseconds, the pair count (strict r < cutoff, and for
+//! octocell also r <= cutoff), octocell's cell and search bytes, and the growth of the peak
+//! resident set over the calls.
+use octocell::{Algorithm, NeighborSearch, Options, SimulationBox};
+use std::time::Instant;
+
+struct System {
+    points: Vec<[f64; 3]>,
+    rows: [[f64; 3]; 3],
+    periodic: [bool; 3],
+    cutoff: f64,
+}
+
+fn read_system(dir: &str) -> System {
+    let bytes = std::fs::read(format!("{dir}/positions.f64")).expect("positions.f64");
+    let values: Vec<f64> = bytes.chunks_exact(8).map(|b| f64::from_le_bytes(b.try_into().unwrap())).collect();
+    let points = values.chunks_exact(3).map(|p| [p[0], p[1], p[2]]).collect();
+    let text = std::fs::read_to_string(format!("{dir}/system.txt")).expect("system.txt");
+    let mut system = System { points, rows: [[0.0; 3]; 3], periodic: [false; 3], cutoff: 0.0 };
+    for line in text.lines() {
+        let mut words = line.split_whitespace();
+        let key = words.next().unwrap_or("");
+        let numbers: Vec<f64> = words.map(|w| w.parse().expect("a number")).collect();
+        match key {
+            "cutoff" => system.cutoff = numbers[0],
+            "periodic" => system.periodic = [0, 1, 2].map(|k| numbers[k] != 0.0),
+            "box" => system.rows = [0, 1, 2].map(|r| [0, 1, 2].map(|c| numbers[3 * r + c])),
+            _ => {}
+        }
+    }
+    system
+}
+
+/// (VmRSS, VmHWM) of this process in bytes.
+fn memory() -> (u64, u64) {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let field = |name: &str| {
+        status
+            .lines()
+            .find(|l| l.starts_with(name))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|v| v.parse::<u64>().ok())
+            .unwrap_or(0)
+            * 1024
+    };
+    (field("VmRSS:"), field("VmHWM:"))
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() != 5 {
+        eprintln!("usage: bench_native SYSTEM_DIR octree|grid|auto|linkcell THREADS REPEATS");
+        std::process::exit(2);
+    }
+    let system = read_system(&args[1]);
+    let code = args[2].as_str();
+    let threads: usize = args[3].parse().expect("THREADS");
+    let repeats: usize = args[4].parse().expect("REPEATS");
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build_global().expect("the thread pool");
+    let (rss_before, _) = memory();
+    let mut ms = Vec::new();
+    let mut extra = String::new();
+    let pairs;
+    match code {
+        "octree" | "grid" | "auto" => {
+            let algorithm = match code {
+                "octree" => Algorithm::Octree,
+                "grid" => Algorithm::Grid,
+                _ => Algorithm::Auto,
+            };
+            let simbox = SimulationBox::new(system.rows, system.periodic);
+            let options = Options { algorithm, n_threads: threads, ..Options::new(system.cutoff) };
+            let mut search = NeighborSearch::new();
+            for _ in 0..repeats {
+                let t = Instant::now();
+                let result = search.compute(&system.points, &simbox, &options);
+                ms.push(t.elapsed().as_secs_f64() * 1e3);
+                if let Err(e) = result {
+                    println!("{{\"code\": \"{code}\", \"threads\": {threads}, \"skipped\": \"{e}\"}}");
+                    return;
+                }
+            }
+            let list = search.list();
+            pairs = list.len();
+            let ran = format!("{:?}", list.algorithm()).to_lowercase();
+            let (cell, bytes, tests) = (list.cell_bytes(), list.search_bytes(), list.distance_tests());
+            let inclusive = NeighborSearch::new()
+                .compute(&system.points, &simbox, &Options { inclusive: true, ..options })
+                .map(|l| l.len())
+                .unwrap_or(0);
+            extra = format!(
+                ", \"ran\": \"{ran}\", \"cell_bytes\": {cell}, \"search_bytes\": {bytes}, \
+                 \"pairs_inclusive\": {inclusive}, \"distance_tests\": {tests}"
+            );
+        }
+        "linkcell" => {
+            if system.periodic != [true; 3] {
+                println!(
+                    "{{\"code\": \"linkcell\", \"threads\": {threads}, \"skipped\": \"every axis must be periodic\"}}"
+                );
+                return;
+            }
+            let cell = linkcell::Cell::from_ase(system.rows).expect("a linkcell box");
+            let mut n = 0;
+            for _ in 0..repeats {
+                let t = Instant::now();
+                let result = linkcell::pairs_within(&system.points, &cell, system.cutoff, None, None, true);
+                ms.push(t.elapsed().as_secs_f64() * 1e3);
+                match result {
+                    Ok(list) => n = list.len(),
+                    Err(e) => {
+                        println!("{{\"code\": \"linkcell\", \"threads\": {threads}, \"skipped\": \"{e:?}\"}}");
+                        return;
+                    }
+                }
+            }
+            pairs = n;
+        }
+        other => panic!("unknown code {other}"),
+    }
+    let (_, peak) = memory();
+    let list: Vec<String> = ms.iter().map(|t| format!("{t:.4}")).collect();
+    println!(
+        "{{\"code\": \"{code}\", \"threads\": {threads}, \"ms\": [{}], \"pairs\": {pairs}, \"rss_growth\": {}{extra}}}",
+        list.join(", "),
+        peak.saturating_sub(rss_before)
+    );
+}
