@@ -4,8 +4,10 @@
 //! the same wrapped positions with the same shift vectors and agree to the last bit.
 
 use crate::error::Error;
+use crate::kernel::resize_exact;
 use crate::memory::vec_bytes;
 use crate::simulation_box::{Frame, SimulationBox};
+use rayon::prelude::*;
 
 /// Leaves are enlarged by this relative amount (plus an absolute amount proportional to the
 /// coordinate scale, see `LEAF_MARGIN_ABSOLUTE`) so that rounding in the fractional transform can
@@ -20,6 +22,49 @@ pub(crate) const MAX_LEAVES_PER_AXIS: f64 = (1u64 << 31) as f64;
 const MAX_IMAGE: f64 = 1e9;
 /// Refuse systems that would visit more periodic images than this per leaf.
 const MAX_STENCIL: f64 = 1e6;
+
+/// Points per parallel chunk of the binning.
+const PARALLEL_CHUNK: usize = 4096;
+
+/// A binned point: wrapped position, leaf coordinates, image.
+type Binned = ([f64; 3], [u32; 3], [i32; 3]);
+
+/// The wrapped position, leaf coordinates and image of one point, or the periods it lies from
+/// the box when that is more than `MAX_IMAGE`.
+#[inline]
+fn bin_point(
+    p: &[f64; 3],
+    frame: &Frame,
+    dims: [u32; 3],
+    lowest: [f64; 3],
+    leaf_side: f64,
+) -> Result<Binned, f64> {
+    let mut s = frame.fractional(*p);
+    let mut image = [0i32; 3];
+    let mut c = [0u32; 3];
+    for k in 0..3 {
+        let cell = if frame.periodic[k] {
+            let n = s[k].floor();
+            if n.abs() > MAX_IMAGE {
+                return Err(n);
+            }
+            image[k] = n as i32;
+            s[k] -= n;
+            s[k] * dims[k] as f64
+        } else {
+            (s[k] - lowest[k]) / leaf_side
+        };
+        // Clamping only moves points that rounding put a hair outside their leaf.
+        c[k] = (cell.floor().max(0.0) as u32).min(dims[k] - 1);
+    }
+    let x = if image == [0; 3] {
+        *p
+    } else {
+        let v = frame.shift_vector(image);
+        [p[0] - v[0], p[1] - v[1], p[2] - v[2]]
+    };
+    Ok((x, c, image))
+}
 
 /// Positions prepared for a search.
 #[derive(Debug, Default)]
@@ -55,6 +100,7 @@ impl Binning {
         cutoff: f64,
         inclusive: bool,
         divisions: u32,
+        parallel: bool,
     ) -> Result<(), Error> {
         validate(points, cutoff)?;
         if !(1..=MAX_LEAF_DIVISIONS).contains(&divisions) {
@@ -86,12 +132,15 @@ impl Binning {
         self.coords.clear();
         let mut lowest = [f64::INFINITY; 3];
         let mut highest = [f64::NEG_INFINITY; 3];
-        for p in points {
-            let s = frame.fractional(*p);
-            for k in 0..3 {
-                if !periodic[k] {
-                    lowest[k] = lowest[k].min(s[k]);
-                    highest[k] = highest[k].max(s[k]);
+        // (Only open axes need the extent: a fully periodic box skips this pass.)
+        if !periodic.iter().all(|&p| p) {
+            for p in points {
+                let s = frame.fractional(*p);
+                for k in 0..3 {
+                    if !periodic[k] {
+                        lowest[k] = lowest[k].min(s[k]);
+                        highest[k] = highest[k].max(s[k]);
+                    }
                 }
             }
         }
@@ -124,41 +173,43 @@ impl Binning {
         }
 
         let any_periodic = periodic.iter().any(|&p| p);
-        self.wrapped.reserve_exact(points.len());
-        self.coords.reserve_exact(points.len());
-        if any_periodic {
-            self.image.reserve_exact(points.len());
-        }
-        for (index, p) in points.iter().enumerate() {
-            let mut s = frame.fractional(*p);
-            let mut image = [0i32; 3];
-            let mut c = [0u32; 3];
-            for k in 0..3 {
-                let cell = if periodic[k] {
-                    let n = s[k].floor();
-                    if n.abs() > MAX_IMAGE {
-                        return Err(Error::FarOutsideBox { index, images: n });
-                    }
-                    image[k] = n as i32;
-                    s[k] -= n;
-                    s[k] * dims[k] as f64
-                } else {
-                    (s[k] - lowest[k]) / leaf_side
-                };
-                // Clamping only moves points that rounding put a hair outside their leaf.
-                c[k] = (cell.floor().max(0.0) as u32).min(dims[k] - 1);
+        let n = points.len();
+        resize_exact(&mut self.wrapped, n, [0.0; 3]);
+        resize_exact(&mut self.coords, n, [0; 3]);
+        resize_exact(&mut self.image, if any_periodic { n } else { 0 }, [0; 3]);
+        let leaf_of = |p: &[f64; 3]| bin_point(p, &frame, dims, lowest, leaf_side);
+        let fill = |points: &[[f64; 3]], wrapped: &mut [[f64; 3]], coords: &mut [[u32; 3]], image: &mut [[i32; 3]]| {
+            for (k, p) in points.iter().enumerate() {
+                let (x, c, i) = leaf_of(p)?;
+                wrapped[k] = x;
+                coords[k] = c;
+                if !image.is_empty() {
+                    image[k] = i;
+                }
             }
-            let x = if image == [0; 3] {
-                *p
+            Ok::<(), f64>(())
+        };
+        let outcome = if parallel && n >= 2 * PARALLEL_CHUNK {
+            // Chunks of points on the threads of the current pool.
+            let mut image: Vec<&mut [[i32; 3]]> = if any_periodic {
+                self.image.chunks_mut(PARALLEL_CHUNK).collect()
             } else {
-                let v = frame.shift_vector(image);
-                [p[0] - v[0], p[1] - v[1], p[2] - v[2]]
+                (0..n.div_ceil(PARALLEL_CHUNK)).map(|_| &mut [][..]).collect()
             };
-            self.wrapped.push(x);
-            self.coords.push(c);
-            if any_periodic {
-                self.image.push(image);
-            }
+            points
+                .par_chunks(PARALLEL_CHUNK)
+                .zip(self.wrapped.par_chunks_mut(PARALLEL_CHUNK))
+                .zip(self.coords.par_chunks_mut(PARALLEL_CHUNK))
+                .zip(image.par_iter_mut())
+                .try_for_each(|(((p, w), c), i)| fill(p, w, c, i))
+        } else {
+            fill(points, &mut self.wrapped, &mut self.coords, &mut self.image)
+        };
+        if outcome.is_err() {
+            // The first failing point of the whole input, whichever chunk failed first.
+            let (index, images) =
+                points.iter().enumerate().find_map(|(k, p)| leaf_of(p).err().map(|n| (k, n))).expect("a failing point");
+            return Err(Error::FarOutsideBox { index, images });
         }
         self.half_stencil.clear();
         for dx in -reach[0]..=reach[0] {

@@ -3,6 +3,7 @@
 use crate::kernel::PairSink;
 use crate::memory::vec_bytes;
 use crate::options::{Algorithm, Options};
+use rayon::prelude::*;
 use std::ops::ControlFlow;
 
 /// One pair as handed to a visitor: r_ij = x_j - x_i + shift . box is `vector`.
@@ -77,24 +78,12 @@ impl PairBuffers {
         for_column(&mut self.vectors, wanted.vectors);
     }
 
-    pub fn append(&mut self, other: &PairBuffers) {
-        self.pairs.extend_from_slice(&other.pairs);
-        self.shifts.extend_from_slice(&other.shifts);
-        self.distances.extend_from_slice(&other.distances);
-        self.vectors.extend_from_slice(&other.vectors);
-    }
-
-    pub fn reserve_exact(&mut self, n: usize) {
-        self.pairs.reserve_exact(n);
-        if self.wanted.shifts {
-            self.shifts.reserve_exact(n);
-        }
-        if self.wanted.distances {
-            self.distances.reserve_exact(n);
-        }
-        if self.wanted.vectors {
-            self.vectors.reserve_exact(n);
-        }
+    /// Appends `chunks` in order, each column copied by the threads of the current rayon pool.
+    pub fn concat(&mut self, chunks: &[PairBuffers]) {
+        concat_column(&mut self.pairs, chunks, |c| &c.pairs);
+        concat_column(&mut self.shifts, chunks, |c| &c.shifts);
+        concat_column(&mut self.distances, chunks, |c| &c.distances);
+        concat_column(&mut self.vectors, chunks, |c| &c.vectors);
     }
 
     pub fn bytes(&self) -> usize {
@@ -114,6 +103,33 @@ impl PairBuffers {
             self.vectors.push(vector);
         }
     }
+}
+
+/// Appends one column of every chunk to `out`, the chunks copied in parallel into their place.
+fn concat_column<T: Copy + Send + Sync>(
+    out: &mut Vec<T>,
+    chunks: &[PairBuffers],
+    column: impl Fn(&PairBuffers) -> &Vec<T> + Sync,
+) {
+    let total: usize = chunks.iter().map(|c| column(c).len()).sum();
+    if total == 0 {
+        return;
+    }
+    let start = out.len();
+    out.reserve_exact(total);
+    let mut spare = &mut out.spare_capacity_mut()[..total];
+    let mut places = Vec::with_capacity(chunks.len());
+    for c in chunks {
+        let (place, rest) = spare.split_at_mut(column(c).len());
+        places.push((place, column(c)));
+        spare = rest;
+    }
+    places.into_par_iter().for_each(|(place, values)| {
+        // SAFETY: `place` is exactly `values.len()` uninitialised slots of its own; T is Copy.
+        unsafe { std::ptr::copy_nonoverlapping(values.as_ptr(), place.as_mut_ptr().cast::<T>(), values.len()) };
+    });
+    // SAFETY: the `total` slots after `start` were each written once just above.
+    unsafe { out.set_len(start + total) };
 }
 
 fn for_column<T>(v: &mut Vec<T>, wanted: bool) {

@@ -131,21 +131,11 @@ impl NeighborSearch {
                 .step_by(CANDIDATES_PER_CHUNK)
                 .map(|a| a..(a + CANDIDATES_PER_CHUNK).min(candidates))
                 .collect();
-            if self.chunks.len() < ranges.len() {
-                self.chunks.resize_with(ranges.len(), PairBuffers::default);
-            }
-            let chunks = &mut self.chunks[..ranges.len()];
-            in_pool(&mut self.pool, threads, || {
-                chunks.par_iter_mut().zip(ranges.par_iter()).for_each(|(buffer, range)| {
-                    buffer.reset(wanted);
-                    let _ = verlet.filter(points, options, range.clone(), buffer);
-                })
-            });
             let out = &mut self.list.buffers;
-            out.reserve_exact(chunks.iter().map(|c| c.pairs.len()).sum());
-            for c in chunks.iter() {
-                out.append(c);
-            }
+            let work = |range: &Range<usize>, _: &mut (), buffer: &mut PairBuffers| {
+                let _ = verlet.filter(points, options, range.clone(), buffer);
+            };
+            run_chunks(&mut self.pool, threads, &ranges, &mut vec![(); ranges.len()], &mut self.chunks, out, work);
             chunk_bytes = self.chunks.iter().map(PairBuffers::bytes).sum::<usize>() + vec_bytes(&self.chunks);
         }
         let build = &self.verlet.candidates;
@@ -297,7 +287,18 @@ impl NeighborSearch {
         options: &Options,
     ) -> Result<(Algorithm, usize), Error> {
         validate_ghosts(points.len(), simbox, options)?;
-        self.binning.prepare(points, simbox, options.cutoff, options.inclusive, options.leaf_divisions)?;
+        let threads = thread_count(options);
+        let binning = &mut self.binning;
+        let mut bin = |parallel| {
+            binning.prepare(points, simbox, options.cutoff, options.inclusive, options.leaf_divisions, parallel)
+        };
+        if threads > 1 {
+            let mut result = Ok(());
+            in_pool(&mut self.pool, threads, || result = bin(true));
+            result?;
+        } else {
+            bin(false)?;
+        }
         self.binning.owned = if options.ghosts == 0 { u32::MAX } else { (points.len() - options.ghosts) as u32 };
         let algorithm = match options.algorithm {
             Algorithm::Auto => auto_choice(&self.binning),
@@ -348,7 +349,6 @@ impl NeighborSearch {
     /// Runs the leaf-pair search of a built set into the list, over chunks of leaves in
     /// parallel when more than one thread is allowed. Returns the bytes of the chunk buffers.
     fn leaf_pairs_into_list(&mut self, set: Set, options: &Options, threads: usize) -> usize {
-        let wanted = Wanted::of(options);
         let set: &dyn LeafSetDyn = match set {
             Set::Octree => &self.octree,
             Set::Grid => &self.grid,
@@ -364,26 +364,14 @@ impl NeighborSearch {
             return vec_bytes(&self.candidates) + self.candidates[0].bytes();
         }
         let ranges = chunk_ranges(set.sorted_start(), points);
-        if self.chunks.len() < ranges.len() {
-            self.chunks.resize_with(ranges.len(), PairBuffers::default);
-        }
         if self.candidates.len() < ranges.len() {
             self.candidates.resize_with(ranges.len(), Candidates::default);
         }
-        let chunks = &mut self.chunks[..ranges.len()];
-        let candidates = &mut self.candidates[..ranges.len()];
-        in_pool(&mut self.pool, threads, || {
-            chunks.par_iter_mut().zip(candidates.par_iter_mut()).zip(ranges.par_iter()).for_each(
-                |((buffer, candidates), range)| {
-                    buffer.reset(wanted);
-                    set.search_into(binning, options, range.clone(), candidates, buffer);
-                },
-            )
-        });
-        out.reserve_exact(chunks.iter().map(|c| c.pairs.len()).sum());
-        for c in chunks.iter() {
-            out.append(c);
-        }
+        let work = |range: &Range<usize>, candidates: &mut Candidates, buffer: &mut PairBuffers| {
+            set.search_into(binning, options, range.clone(), candidates, buffer);
+        };
+        let states = &mut self.candidates[..ranges.len()];
+        run_chunks(&mut self.pool, threads, &ranges, states, &mut self.chunks, out, work);
         self.chunks.iter().map(PairBuffers::bytes).sum::<usize>()
             + vec_bytes(&self.chunks)
             + self.candidates.iter().map(Candidates::bytes).sum::<usize>()
@@ -414,6 +402,32 @@ fn thread_count(options: &Options) -> usize {
         0 => rayon::current_num_threads(),
         n => n,
     }
+}
+
+/// Runs `work` over `ranges` in parallel, each range with its own state and its own pair
+/// buffer, then appends the buffers to `out` in the order of the ranges (so every thread count
+/// gives the same list), copying them in parallel too.
+fn run_chunks<R: Sync, C: Send>(
+    pool: &mut Option<(usize, rayon::ThreadPool)>,
+    threads: usize,
+    ranges: &[R],
+    states: &mut [C],
+    chunks: &mut Vec<PairBuffers>,
+    out: &mut PairBuffers,
+    work: impl Fn(&R, &mut C, &mut PairBuffers) + Sync,
+) {
+    if chunks.len() < ranges.len() {
+        chunks.resize_with(ranges.len(), PairBuffers::default);
+    }
+    let chunks = &mut chunks[..ranges.len()];
+    let wanted = out.wanted;
+    in_pool(pool, threads, || {
+        chunks.par_iter_mut().zip(states.par_iter_mut()).zip(ranges.par_iter()).for_each(|((buffer, state), range)| {
+            buffer.reset(wanted);
+            work(range, state, buffer);
+        });
+        out.concat(chunks);
+    });
 }
 
 /// Runs `work` on rayon's global pool when it has `threads` threads, else on a pool of that
