@@ -13,7 +13,7 @@
  */
 typedef enum octocell_algorithm {
   /**
-   * Brute force for a handful of points, the grid when it has at most 2 cells per point,
+   * Brute force for a handful of points, the grid when it has at most 8 cells per point,
    * the octree otherwise.
    */
   OCTOCELL_AUTO = 0,

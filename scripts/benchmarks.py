@@ -102,9 +102,13 @@ def dam_break_frame(workdir, particles=14644, duration=0.25):
                "--duration", str(duration), "--out", out, "--no-plot", "--no-compare"]
     log = subprocess.run(command, cwd=ROOT, check=True, capture_output=True, text=True).stdout
     cutoff = float(re.search(r"r_e ([0-9.]+) m", log).group(1))
-    import ase.io
-    atoms = ase.io.read(os.path.join(out, "frames.xyz"), index=-1, format="xyz")
-    return (atoms.positions.copy(), np.zeros((3, 3)), [False] * 3), cutoff
+    # The last frame of the XYZ trajectory: n, a comment, then n lines "element x y z ...".
+    with open(os.path.join(out, "frames.xyz")) as f:
+        lines = f.read().splitlines()
+    n = int(lines[0])
+    last = lines[-n:]
+    positions = np.array([[float(v) for v in line.split()[1:4]] for line in last])
+    return (positions, np.zeros((3, 3)), [False] * 3), cutoff
 
 
 # ---------------------------------------------------------------- one code, one system

@@ -134,6 +134,41 @@ pub fn adjacent_leaf(
     Some((q, index_a[0]))
 }
 
+/// Samet's recursive neighbour finding (H. Samet, "Neighbor finding in images represented by
+/// octrees", CVGIP 46, 1989), kept to measure Algorithm 2 against it as the paper does. Same
+/// arguments and result as [`adjacent_leaf`], with the direction `dir` itself: at each level the
+/// position is mirrored along the axes of `dir` (Samet's REFLECT), and the parent's neighbour is
+/// needed, in the direction of the axes along which the move leaves the parent (his ADJ,
+/// COMMON_EDGE and COMMON_FACE), by a recursive call; a sibling ends the recursion.
+pub fn samet_adjacent_leaf(
+    dir: [i32; 3],
+    stack: &[u32],
+    index: &[u8],
+    child: &impl Fn(u32, u8) -> Option<u32>,
+) -> Option<(u32, u8)> {
+    let Some(&o) = index.first() else {
+        return None; // above the root: outside the cube
+    };
+    let mut up = [0; 3];
+    let mut mirrored = o;
+    for a in 0..3 {
+        if dir[a] != 0 {
+            let bit = (o >> a) & 1;
+            mirrored ^= 1 << a;
+            if (dir[a] > 0) == (bit == 1) {
+                up[a] = dir[a];
+            }
+        }
+    }
+    let node = if up == [0; 3] {
+        stack[0]
+    } else {
+        let (parent, position) = samet_adjacent_leaf(up, &stack[1..], &index[1..], child)?;
+        child(parent, position)?
+    };
+    Some((node, mirrored))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -185,7 +220,8 @@ mod tests {
     }
 
     /// Algorithm 2 on a full tree of depth 3 (8^3 leaves) finds, for every leaf and direction,
-    /// exactly the leaf at coordinate + direction, or nothing outside the cube.
+    /// exactly the leaf at coordinate + direction, or nothing outside the cube; so does Samet's
+    /// recursive method.
     #[test]
     fn algorithm_2_agrees_with_coordinate_arithmetic() {
         const DEPTH: usize = 3;
@@ -221,6 +257,7 @@ mod tests {
                         let t = [x as i32 + dir[0], y as i32 + dir[1], z as i32 + dir[2]];
                         let inside = t.iter().all(|&v| v >= 0 && v < side as i32);
                         let found = adjacent_leaf(8 * b, &stack, &index, child);
+                        assert_eq!(samet_adjacent_leaf(dir, &stack, &index, &child), found, "Samet's, {c:?} {dir:?}");
                         if !inside {
                             assert_eq!(found, None);
                             continue;

@@ -32,13 +32,7 @@ type Binned = ([f64; 3], [u32; 3], [i32; 3]);
 /// The wrapped position, leaf coordinates and image of one point, or the periods it lies from
 /// the box when that is more than `MAX_IMAGE`.
 #[inline]
-fn bin_point(
-    p: &[f64; 3],
-    frame: &Frame,
-    dims: [u32; 3],
-    lowest: [f64; 3],
-    leaf_side: f64,
-) -> Result<Binned, f64> {
+fn bin_point(p: &[f64; 3], frame: &Frame, dims: [u32; 3], lowest: [f64; 3], leaf_side: f64) -> Result<Binned, f64> {
     let mut s = frame.fractional(*p);
     let mut image = [0i32; 3];
     let mut c = [0u32; 3];
@@ -189,7 +183,7 @@ impl Binning {
             }
             Ok::<(), f64>(())
         };
-        let outcome = if parallel && n >= 2 * PARALLEL_CHUNK {
+        let outcome = if parallel && n >= 4 * PARALLEL_CHUNK {
             // Chunks of points on the threads of the current pool.
             let mut image: Vec<&mut [[i32; 3]]> = if any_periodic {
                 self.image.chunks_mut(PARALLEL_CHUNK).collect()

@@ -176,11 +176,21 @@ impl Candidates {
 
     /// Appends the sorted points `run` seen through leaf-level `shift` (vector `v`). Unshifted
     /// runs must all come before shifted ones.
+    #[inline]
     fn extend(&mut self, sorted: &SortedPoints, run: Range<usize>, shift: [i32; 3], v: [f64; 3]) {
-        self.x.extend_from_slice(&sorted.x[run.clone()]);
-        self.y.extend_from_slice(&sorted.y[run.clone()]);
-        self.z.extend_from_slice(&sorted.z[run.clone()]);
         let n = run.len();
+        if n <= 4 {
+            // Sparse leaves hold a point or two: pushes beat three calls to memcpy.
+            for s in run.clone() {
+                self.x.push(sorted.x[s]);
+                self.y.push(sorted.y[s]);
+                self.z.push(sorted.z[s]);
+            }
+        } else {
+            self.x.extend_from_slice(&sorted.x[run.clone()]);
+            self.y.extend_from_slice(&sorted.y[run.clone()]);
+            self.z.extend_from_slice(&sorted.z[run.clone()]);
+        }
         self.slot.extend(run.map(|s| s as u32));
         if shift == [0; 3] {
             debug_assert!(self.shift.is_empty(), "unshifted candidates first");

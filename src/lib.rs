@@ -52,9 +52,13 @@ pub use options::{Algorithm, Options, Traversal};
 pub use search::NeighborSearch;
 pub use simulation_box::SimulationBox;
 
-/// The paper's adjacent-leaf tables (Table A.1), generated from the rule that defines them.
+/// The paper's adjacent-leaf tables (Table A.1), generated from the rule that defines them,
+/// its Algorithm 2 over them, and Samet's recursive method it is measured against
+/// (`examples/samet.rs`).
 pub mod tables {
-    pub use crate::adjacency::{block_direction, direction_block, POS, TABLE_LEN, UPPER};
+    pub use crate::adjacency::{
+        adjacent_leaf, block_direction, direction_block, samet_adjacent_leaf, MAX_DEPTH, POS, TABLE_LEN, UPPER,
+    };
 }
 
 /// One search with fresh state. A simulation loop should keep a [`NeighborSearch`] instead.

@@ -14,7 +14,7 @@
 pub enum Algorithm {
     /// Picks the one expected fastest, in this order: BRUTE_FORCE when n^2 times the
     /// periodic images it would visit is at most 4096 (a handful of points); GRID when the
-    /// dense grid has at most 2 cells per point (a dense system); OCTREE otherwise (sparse,
+    /// dense grid has at most 8 cells per point (a dense or moderately dilute system); OCTREE otherwise (sparse,
     /// clustered, or in a huge box). [`NeighborList::algorithm`](crate::NeighborList::algorithm)
     /// tells which ran.
     #[default]

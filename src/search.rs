@@ -19,10 +19,14 @@ use std::ops::{ControlFlow, Range};
 /// AUTO runs the brute force when n^2 times the images it visits is at most this.
 const AUTO_BRUTE_FORCE_WORK: f64 = 4096.0;
 /// AUTO runs the dense grid when it has at most this many cells per point.
-const AUTO_GRID_CELLS_PER_POINT: f64 = 2.0;
+const AUTO_GRID_CELLS_PER_POINT: f64 = 8.0;
 /// Points per parallel chunk of leaves (chunks do not depend on the thread count, so every
 /// thread count gives the same list in the same order).
 const POINTS_PER_CHUNK: usize = 4096;
+/// Fewer points than this are searched on one thread whatever `n_threads` says: waking the
+/// pool and merging the chunks costs more than it saves (measured: 10,648 dense points took
+/// 10% longer on 2 threads than on 1, 32,768 took 25% less).
+const PARALLEL_POINTS: usize = 4 * POINTS_PER_CHUNK;
 /// Verlet candidates per parallel chunk of the filter.
 const CANDIDATES_PER_CHUNK: usize = 1 << 16;
 
@@ -359,7 +363,7 @@ impl NeighborSearch {
         if self.candidates.is_empty() {
             self.candidates.push(Candidates::default());
         }
-        if threads == 1 || points < 2 * POINTS_PER_CHUNK {
+        if threads == 1 || points < PARALLEL_POINTS {
             set.search_into(binning, options, 0..set.leaf_count(), &mut self.candidates[0], out);
             return vec_bytes(&self.candidates) + self.candidates[0].bytes();
         }
@@ -506,8 +510,11 @@ fn chunk_ranges(start: &[u32], points: usize) -> Vec<Range<usize>> {
 /// AUTO's rule, in order:
 /// 1. BRUTE_FORCE when n^2 times the periodic images it visits is at most 4096 (a handful of
 ///    points: building cells costs more than testing every pair);
-/// 2. GRID when the dense grid has at most 2 cells per point (a dense system: the grid's flat
-///    indexing is the cheapest neighbour finding and its memory is no larger than the points');
+/// 2. GRID when the dense grid has at most 8 cells per point (a dense or moderately dilute
+///    system: the grid's flat indexing is the cheapest neighbour finding, and its 4-byte cells
+///    take at most 32 bytes per point, less than the search's sorted copy of the points; measured
+///    in docs/benchmarks.md: a gas of 6 cells per point, 3.1 ms on the grid against 5.0 on the
+///    octree; a droplet of 84 cells per point, 19 ms against 10);
 /// 3. OCTREE otherwise (sparse, clustered or huge boxes: memory follows the points).
 fn auto_choice(binning: &Binning) -> Algorithm {
     let n = binning.wrapped.len() as f64;

@@ -252,3 +252,30 @@ fn bad_ghost_input_is_refused_and_keeps_the_list() {
     });
     assert_eq!((r.unwrap_err(), visited), (Error::GhostsInPeriodicBox, 0));
 }
+
+/// Enough points for the parallel paths (binning and leaf chunks): 2 threads give the oracle's
+/// pairs too, with and without a skin.
+#[test]
+fn ghosts_on_two_threads_match_the_oracle() {
+    let mut rand = lcg(17);
+    let n = 20_000;
+    let points: Vec<[f64; 3]> = (0..n).map(|_| [0; 3].map(|_| 40.0 * rand())).collect();
+    for (newton, skin) in [(false, 0.0), (true, 0.4)] {
+        let want = oracle(&points, 8_000, newton, 1.5);
+        let options = Options { ghosts: 8_000, newton, skin, n_threads: 2, ..Options::new(1.5) };
+        for algorithm in [octocell::Algorithm::Octree, octocell::Algorithm::Grid] {
+            let mut search = NeighborSearch::new();
+            for _ in 0..2 {
+                let list = search.compute(&points, &SimulationBox::open(), &Options { algorithm, ..options }).unwrap();
+                let n_local = (n - 8_000) as u32;
+                let mut got: Vec<(u32, u32)> = list
+                    .pairs()
+                    .iter()
+                    .map(|p| if p[1] < n_local && p[0] > p[1] { (p[1], p[0]) } else { (p[0], p[1]) })
+                    .collect();
+                got.sort();
+                assert_eq!(got, want, "{algorithm:?} newton {newton} skin {skin}");
+            }
+        }
+    }
+}

@@ -64,7 +64,7 @@ fn reported_bytes_are_what_the_search_holds() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     // Enough points for the parallel path to split the leaves into chunks; fewer for the
     // brute force.
-    let large = droplet(12000, 1);
+    let large = droplet(20000, 1);
     let small = droplet(1500, 1);
     let simbox = SimulationBox::cubic(400.0);
     for (algorithm, traversal) in FORMS {
