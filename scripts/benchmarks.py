@@ -9,8 +9,8 @@ resident set growth is its own: octocell natively (examples/bench_native.rs: oct
 1 and 2 threads) and through its C ABI from Python; the linkcell crate natively (same Rust
 harness); LAMMPS (serial `lmp`, `neighbor 0.0 bin`, `neigh_modify every 1 delay 0 check no`, its
 Neigh time per build); vesin, matscipy, matscipy-neighbours, scipy's cKDTree, freud and ASE from
-Python. Times: native codes median of 5 calls, Python codes median of 3 whole calls with output
-arrays. Half-pair counts are compared: r < cutoff for every code but LAMMPS and scipy, which
+Python. Times: native codes 15 calls, Python codes 5 whole calls with output arrays (ASE 3, or 1
+above 11,000 points); the tables give the median and the fastest, the targets use the fastest. Half-pair counts are compared: r < cutoff for every code but LAMMPS and scipy, which
 count r <= cutoff (octocell reports both).
 """
 import argparse
@@ -160,7 +160,7 @@ def run_python_code(code, directory, repeats):
             if bins > 1e5 or len(points) > 40_000:
                 return {**result, "skipped": f"{bins:.1e} bins, {len(points)} points: ASE would take minutes "
                         "or run out of memory"}
-            repeats = 1 if len(points) > 11_000 else repeats
+            repeats = 1 if len(points) > 11_000 else 3
             from ase import Atoms
             from ase.neighborlist import neighbor_list
             atoms = Atoms(positions=points, cell=cell, pbc=periodic)
@@ -270,13 +270,14 @@ def measure(name, system, cutoff, codes, workdir, timeout):
         if code == "lammps":
             row = run_lammps(directory, directory)
         elif code in PYTHON_CODES:
-            row, _ = run_child([sys.executable, __file__, "--run", code, directory, "3"], timeout)
+            row, _ = run_child([sys.executable, __file__, "--run", code, directory, "5"], timeout)
         else:
-            row, _ = run_child([NATIVE, directory, code, str(threads), "5"], timeout)
+            row, _ = run_child([NATIVE, directory, code, str(threads), "15"], timeout)
         row.setdefault("code", code)
         row.setdefault("threads", threads)
         if "ms" in row:
             row["median_ms"] = float(np.median(row["ms"]))
+            row["fastest_ms"] = float(np.min(row["ms"]))
         rows.append(row)
         shown = f"{row['median_ms']:.3f} ms, {row['pairs']} pairs" if "ms" in row else row.get("skipped")
         print(f"  {name}: {code} x{threads}: {shown}", flush=True)
@@ -298,11 +299,11 @@ def table(result):
     lines = [f"### {result['label']}",
              f"{result['n']:,} points, cutoff {result['cutoff']:g}, "
              f"{'periodic box of side ' + format(result['box'], 'g') if all(result['periodic']) else 'open box'}.",
-             "", "| code | threads | ms | half pairs | cell_bytes | search_bytes | peak RSS growth | note |",
-             "|---|---|---|---|---|---|---|---|"]
+             "", "| code | threads | ms (median) | ms (fastest) | half pairs | cell_bytes | search_bytes | peak RSS growth | note |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in result["rows"]:
         if "ms" not in r:
-            lines.append(f"| {r['code']} | {r['threads']} | - | - | | | | {r.get('skipped', '')} |")
+            lines.append(f"| {r['code']} | {r['threads']} | - | - | - | | | | {r.get('skipped', '')} |")
             continue
         pairs = f"{r['pairs']:,}"
         if "pairs_inclusive" in r and r["pairs_inclusive"] != r["pairs"]:
@@ -316,7 +317,7 @@ def table(result):
             note.append(r["note"])
         if r["code"] == "lammps":
             note.append("Neigh time per build")
-        lines.append(f"| {r['code']} | {r['threads']} | {r['median_ms']:.3f} | {pairs} | {fmt_bytes(r.get('cell_bytes'))} "
+        lines.append(f"| {r['code']} | {r['threads']} | {r['median_ms']:.3f} | {r['fastest_ms']:.3f} | {pairs} | {fmt_bytes(r.get('cell_bytes'))} "
                      f"| {fmt_bytes(r.get('search_bytes'))} | {fmt_bytes(r.get('rss_growth'))} | {'; '.join(note)} |")
     return "\n".join(lines) + "\n"
 
@@ -403,15 +404,16 @@ def targets(results):
     by = {r["name"]: r for r in results}
     lines = []
 
+    # Fastest calls: on a shared machine the medians carry other tenants' load.
     def ratio(a, b):
-        return a["median_ms"] / b["median_ms"] if a and b else float("nan")
+        return a["fastest_ms"] / b["fastest_ms"] if a and b else float("nan")
 
     d = by.get("dense_32768")
     if d:
         octree, grid, linkcell, lammps = pick(d, "octree"), pick(d, "grid"), pick(d, "linkcell"), pick(d, "lammps")
         two = pick(d, "octree", 2)
         auto = pick(d, "auto")
-        best = min((r for r in (octree, grid, auto) if r), key=lambda r: r["median_ms"])
+        best = min((r for r in (octree, grid, auto) if r), key=lambda r: r["fastest_ms"])
         lines += [
             f"| dense liquid: octocell ({best['code']}) / linkcell, one thread | <= 0.8 | {ratio(best, linkcell):.2f} |",
             f"| dense liquid: octocell ({best['code']}) / LAMMPS per build | <= 0.4 | {ratio(best, lammps):.2f} |",
@@ -423,7 +425,7 @@ def targets(results):
     if big and tight:
         o_big, o_tight = pick(big, "octree"), pick(tight, "octree")
         peers = [r for r in big["rows"] if "ms" in r and r["code"] not in ("octree", "grid", "auto", "octocell-python")]
-        fastest = min(peers, key=lambda r: r["median_ms"]) if peers else None
+        fastest = min(peers, key=lambda r: r["fastest_ms"]) if peers else None
         lines += [
             f"| droplet: time in the 1000 box / in a box of side {tight['box']:g} (octree) | <= 1.2 | {ratio(o_big, o_tight):.2f} |",
             f"| droplet: search_bytes in the 1000 box / tight box | <= 1.2 | "
@@ -431,7 +433,7 @@ def targets(results):
         ]
         if fastest:
             lines.append(f"| droplet in the 1000 box: fastest peer ({fastest['code']}) / octree | >= 5 | "
-                         f"{fastest['median_ms'] / o_big['median_ms']:.1f} |")
+                         f"{fastest['fastest_ms'] / o_big['fastest_ms']:.1f} |")
     return lines
 
 
@@ -493,18 +495,25 @@ def write_report(results, figures, problems, seconds, args):
     lines = ["# Benchmarks: octocell and the codes users would otherwise pick", "",
              "Generated by `python3 scripts/benchmarks.py` "
              f"({'--quick, ' if args.quick else ''}{seconds / 60:.0f} minutes) on {os.cpu_count()} cores ({cpu}). "
-             "Every code ran in its own process on the same positions; native codes: median of 5 calls, "
-             "Python: median of 3 whole calls including output arrays, LAMMPS: its Neigh time per build "
+             "Every code ran in its own process on the same positions; native codes: 15 calls, "
+             "Python: 5 whole calls including output arrays (ASE fewer), LAMMPS: its Neigh time per build "
              "(serial `lmp`, `neighbor 0.0 bin`, `neigh_modify every 1 delay 0 check no`, `pair_style zero`). "
              "Half lists everywhere (full lists halved). `cell_bytes` is what octocell's cells take, "
              "`search_bytes` everything its search held; peak RSS growth is each process's peak resident "
              "set over its state before the calls (for LAMMPS: over a run that only reads the data file). "
              "The machine is shared: compare figures within this run only.", ""]
-    lines += ["## Targets (ratios measured side by side in this run)", "", "| target | goal | measured |", "|---|---|---|"]
+    lines += ["## Targets (ratios measured side by side in this run)", "",
+              "Ratios of the fastest of each code's calls (medians are in the tables below).", "",
+              "| target | goal | measured |", "|---|---|---|"]
     lines += targets(results) + [""]
-    lines += ["## Pair counts", "", ("Every code's half-pair count matches octocell's in its convention "
-              "(r < cutoff, or r <= cutoff for LAMMPS and scipy)." if not problems else
-              "Counts that differ from octocell's:\n\n" + "\n".join(f"- {p}" for p in problems)), ""]
+    lines += ["## Pair counts", "", "Each count is compared with octocell's in the code's own convention (r < cutoff, "
+              "or r <= cutoff for LAMMPS and scipy; octocell gives both)." + (" All agree." if not problems else
+              " These differ:\n\n" + "\n".join(f"- {p}" for p in problems) + "\n\n"
+              "freud computes in float32 (pairs within rounding of the cutoff come and go). On the floor, "
+              "a lattice of spacing 1.0 with cutoff 1.0 puts 79,400 pairs exactly at r = cutoff (octocell: "
+              "76,233 strict, 155,633 inclusive, matching ASE/vesin and LAMMPS/scipy); matscipy and "
+              "matscipy-neighbours map positions to fractional coordinates of the cell they are given "
+              "(here the bounding box), and the rounding puts part of those pairs on either side."), ""]
     lines += ["## Plots", ""] + [f"![{f}](benchmarks/{f})" for f in figures] + [""]
     lines += ["## Systems", ""] + [table(r) for r in results]
     with open(os.path.join(args.out, "benchmarks.md"), "w") as f:

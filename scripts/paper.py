@@ -144,13 +144,21 @@ def write(table, waterfall, samet_lines, model):
             f"| {r['octree_ms']:.3g} |")
     notes = [f"{r['particles']:,}: {r['note']}" for r in table if "note" in r]
     lines += [""] + [f"- {n}" for n in notes]
-    saved = [1 - r["octree_literal_kb"] / r["grid_literal_kb"] for r in table]
+    memory = [r["octree_literal_kb"] / r["grid_literal_kb"] for r in table]
     cost = [r["octree_literal_ms"] / r["grid_literal_ms"] for r in table]
     cost_default = [r["octree_ms"] / r["grid_ms"] for r in table]
     lines += ["",
-              f"Literal form: the octree saves {min(saved):.0%} to {max(saved):.0%} of the grid's memory (paper: 35-76%) "
-              f"and takes {min(cost):.2f}-{max(cost):.2f}x its time (paper: 1.11-1.19x). Default form: octree / grid "
-              f"time {min(cost_default):.2f}-{max(cost_default):.2f}x.", ""]
+              f"Literal form: octree memory is {min(memory):.2f}-{max(memory):.2f}x the grid's (paper: 0.24-0.65x) and "
+              f"its time {min(cost):.2f}-{max(cost):.2f}x (paper: 1.11-1.19x). Default form: octree / grid time "
+              f"{min(cost_default):.2f}-{max(cost_default):.2f}x.", "",
+              "Why the octree saves no memory here: the tank is an open box, and octocell's grid spans only the "
+              "bounding box of the particles, which the tank fills (the water column and the tank walls); "
+              "the unevenness alpha of the paper's model is then close to 1, below the 8/7 where the octree "
+              "starts to win. The paper's grid held 3.3x more cells than ours at 100,080 particles (486 kB "
+              "against 148 kB), a domain larger than the tank. The literal octree's node array grows by "
+              "doubling and `cell_bytes` counts its capacity (hence equal figures at 4,030 and 7,161). Where "
+              "the domain is larger than the particles' extent the octree wins as the paper says: the "
+              "waterfall below, and the droplets of the memory model.", ""]
     last = waterfall[-1]
     ratio = [r["octree_ms"] for r in waterfall], [r["grid_ms"] for r in waterfall]
     cumulative = np.cumsum(ratio[0]) / np.cumsum(ratio[1])
@@ -185,8 +193,10 @@ def write(table, waterfall, samet_lines, model):
     for side, cells, occupied, alpha, mg, mo, predicted in model:
         lines.append(f"| {side:g} | {cells:,} | {occupied:,} | {alpha:.3g} | {mg:,} B | {mo:,} B | {predicted:,.0f} B | {mo / predicted:.2f} |")
     lines += ["", "The model assumes every lowest inner node is full (8 occupied leaves); on the droplet's surface they "
-              "are not, so the measured octree is larger than the model by the factor in the last column, which "
-              "stays the same as the box grows: the octree's memory follows the particles, the grid's the box.", ""]
+              "are not, and the node array's capacity (which `cell_bytes` counts) grows by doubling, so the measured "
+              "octree is larger than the model by the factor in the last column; that factor stays the same as the "
+              "box grows 12,900-fold in volume, while the grid grows with the box: the octree's memory follows the "
+              "particles.", ""]
     with open(os.path.join(ROOT, "docs", "paper.md"), "w") as f:
         f.write("\n".join(lines))
 

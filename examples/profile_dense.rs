@@ -1,0 +1,66 @@
+//! Where the time of a dense search goes (the benchmark issue's profile): the dense liquid of
+//! scripts/benchmarks.py (32,768 points, jittered simple cubic at density 0.8442, cutoff 2.5,
+//! periodic cube, octree, one thread), timed whole, with fewer output columns and through the
+//! visitor that stores nothing; plus the distance tests and the fraction of candidates
+//! accepted. Fastest of 25 rounds taken in turn. `scripts/profile.py` adds perf's breakdown.
+//!
+//! cargo run --release --example profile_dense
+use octocell::{Algorithm, NeighborSearch, Options, SimulationBox};
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+fn main() {
+    let m = 32;
+    let a = (1.0f64 / 0.8442).cbrt();
+    let mut s = 1u64;
+    let mut r = move || {
+        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let mut points = Vec::new();
+    for x in 0..m {
+        for y in 0..m {
+            for z in 0..m {
+                points.push([x, y, z].map(|c| (c as f64 + 0.3 * r()) * a));
+            }
+        }
+    }
+    let simbox = SimulationBox::cubic(m as f64 * a);
+    let full = Options { algorithm: Algorithm::Octree, n_threads: 1, ..Options::new(2.5) };
+    let pairs_only = Options { return_shifts: false, ..full };
+    let mut searches: Vec<NeighborSearch> = (0..3).map(|_| NeighborSearch::new()).collect();
+    let mut best = [f64::INFINITY; 3];
+    let mut visited = 0u64;
+    for _ in 0..25 {
+        let t = Instant::now();
+        searches[0].compute(&points, &simbox, &full).unwrap();
+        best[0] = best[0].min(t.elapsed().as_secs_f64() * 1e3);
+        let t = Instant::now();
+        searches[1].compute(&points, &simbox, &pairs_only).unwrap();
+        best[1] = best[1].min(t.elapsed().as_secs_f64() * 1e3);
+        visited = 0;
+        let t = Instant::now();
+        let _ = searches[2].for_each_pair(&points, &simbox, &full, |_| {
+            visited += 1;
+            ControlFlow::Continue(())
+        });
+        best[2] = best[2].min(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let list = searches[0].list();
+    let (tests, pairs) = (list.distance_tests(), list.len());
+    println!(
+        "{} points, {pairs} pairs, {tests} distance tests, {:.1}% accepted, {} leaf visits",
+        points.len(),
+        100.0 * pairs as f64 / tests as f64,
+        list.leaf_visits()
+    );
+    println!("whole search, pairs and shifts stored: {:.2} ms", best[0]);
+    println!("pairs stored, no shifts:               {:.2} ms", best[1]);
+    println!("visitor, nothing stored:               {:.2} ms ({visited} pairs visited)", best[2]);
+    println!(
+        "storing the output: {:.2} ms ({:.0}%), of which the shifts {:.2} ms",
+        best[0] - best[2],
+        100.0 * (best[0] - best[2]) / best[0],
+        best[0] - best[1]
+    );
+}
