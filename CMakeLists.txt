@@ -16,9 +16,6 @@ include(CMakePackageConfigHelpers)
 find_program(CARGO cargo HINTS "$ENV{HOME}/.cargo/bin" REQUIRED)
 set(OCTOCELL_CARGO_TARGET_DIR "${CMAKE_BINARY_DIR}/cargo" CACHE PATH "cargo's target directory")
 set(built "${OCTOCELL_CARGO_TARGET_DIR}/release")
-# The ABI version in the soname (c_api/build.rs): 0.x breaks at each minor version.
-set(OCTOCELL_ABI "${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}")
-
 # cargo decides what to rebuild, so it runs on every build.
 add_custom_target(octocell_cargo ALL
     COMMAND "${CARGO}" build --release --locked -p octocell-c --target-dir "${OCTOCELL_CARGO_TARGET_DIR}"
@@ -27,15 +24,9 @@ add_custom_target(octocell_cargo ALL
     COMMENT "cargo build --release -p octocell-c"
     USES_TERMINAL)
 
-set(libdir "${CMAKE_INSTALL_FULL_LIBDIR}")
-install(FILES "${built}/liboctocell.so" DESTINATION "${CMAKE_INSTALL_LIBDIR}"
-    RENAME "liboctocell.so.${PROJECT_VERSION}")
-install(CODE "
-    execute_process(COMMAND \${CMAKE_COMMAND} -E create_symlink liboctocell.so.${PROJECT_VERSION}
-        \"\$ENV{DESTDIR}${libdir}/liboctocell.so.${OCTOCELL_ABI}\")
-    execute_process(COMMAND \${CMAKE_COMMAND} -E create_symlink liboctocell.so.${OCTOCELL_ABI}
-        \"\$ENV{DESTDIR}${libdir}/liboctocell.so\")
-    message(STATUS \"Installing: ${libdir}/liboctocell.so.${OCTOCELL_ABI}, liboctocell.so (links)\")")
+# The shared library has no soname (cargo's cdylib): programs record `liboctocell.so`, and the
+# package version (octocellConfigVersion.cmake, octocell.pc) says which ABI it is.
+install(FILES "${built}/liboctocell.so" DESTINATION "${CMAKE_INSTALL_LIBDIR}")
 install(FILES "${built}/liboctocell.a" DESTINATION "${CMAKE_INSTALL_LIBDIR}")
 install(FILES include/octocell.h DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
 
