@@ -77,9 +77,7 @@ fn main() {
                 _ => Algorithm::Auto,
             };
             let simbox = SimulationBox::new(system.rows, system.periodic);
-            let shifts = std::env::var("NO_SHIFTS").is_err();
-            let options =
-                Options { algorithm, n_threads: threads, return_shifts: shifts, ..Options::new(system.cutoff) };
+            let options = Options { algorithm, n_threads: threads, ..Options::new(system.cutoff) };
             let mut search = NeighborSearch::new();
             for _ in 0..repeats {
                 let t = Instant::now();

@@ -203,19 +203,18 @@ def run_python_code(code, directory, repeats):
 
 
 def run_child(command, timeout):
-    """Runs a child, returns (its last stdout line as JSON, its peak RSS in bytes)."""
+    """Runs a child and returns its last stdout line as JSON (it reports its own memory)."""
     with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) as child:
         try:
             out, err = child.communicate(timeout=timeout)
         except subprocess.TimeoutExpired:
             child.kill()
             child.communicate()
-            return {"skipped": f"over {timeout} s"}, 0
-        peak = 0
+            return {"skipped": f"over {timeout} s"}
     lines = [line for line in out.splitlines() if line.startswith("{")]
     if child.returncode != 0 or not lines:
-        return {"skipped": f"exit {child.returncode}: {(err or out).strip().splitlines()[-1:] }"[:200]}, 0
-    return json.loads(lines[-1]), peak
+        return {"skipped": f"exit {child.returncode}: {(err or out).strip().splitlines()[-1:] }"[:200]}
+    return json.loads(lines[-1])
 
 
 def run_lammps(directory, workdir):
@@ -270,9 +269,9 @@ def measure(name, system, cutoff, codes, workdir, timeout):
         if code == "lammps":
             row = run_lammps(directory, directory)
         elif code in PYTHON_CODES:
-            row, _ = run_child([sys.executable, __file__, "--run", code, directory, "5"], timeout)
+            row = run_child([sys.executable, __file__, "--run", code, directory, "5"], timeout)
         else:
-            row, _ = run_child([NATIVE, directory, code, str(threads), "15"], timeout)
+            row = run_child([NATIVE, directory, code, str(threads), "15"], timeout)
         row.setdefault("code", code)
         row.setdefault("threads", threads)
         if "ms" in row:

@@ -266,11 +266,7 @@ fn search_leaves_any_cpu<L: LeafSet + ?Sized, S: PairSink>(
         if ra.is_empty() {
             continue;
         }
-        neighbors.clear();
-        let _ = set.for_each_half_neighbor(binning, a, |b, shift| {
-            neighbors.push((b, shift));
-            ControlFlow::Continue(())
-        });
+        half_neighbors(set, binning, a, &mut neighbors);
         // The leaf's own points first, then its neighbours' unshifted, then through periodic
         // faces (a leaf may be its own periodic image: then i = j is a pair too).
         candidates.clear();
@@ -292,6 +288,17 @@ fn search_leaves_any_cpu<L: LeafSet + ?Sized, S: PairSink>(
     }
     candidates.neighbors = neighbors;
     ControlFlow::Continue(())
+}
+
+/// Leaf `a`'s half-stencil neighbours as (leaf, leaf-level shift), into `out`: both leaf
+/// loops gather candidates from them in more than one pass.
+#[inline(always)]
+fn half_neighbors<L: LeafSet + ?Sized>(set: &L, binning: &Binning, a: usize, out: &mut Vec<(u32, [i32; 3])>) {
+    out.clear();
+    let _ = set.for_each_half_neighbor(binning, a, |b, shift| {
+        out.push((b, shift));
+        ControlFlow::Continue(())
+    });
 }
 
 /// The leaf loop with ghosts. Points keep their input order within a leaf (the counting sort
@@ -317,11 +324,7 @@ fn search_leaves_with_ghosts<L: LeafSet + ?Sized, S: PairSink>(
         if ra.is_empty() {
             continue;
         }
-        neighbors.clear();
-        let _ = set.for_each_half_neighbor(binning, a, |b, shift| {
-            neighbors.push((b, shift));
-            ControlFlow::Continue(())
-        });
+        half_neighbors(set, binning, a, &mut neighbors);
         let a_owned = owned_end(ra.clone());
         // Ghosts come with an open box: no neighbour is shifted.
         candidates.clear();
