@@ -26,37 +26,30 @@
 //! ```
 #![deny(missing_docs)]
 
-mod adjacency;
-mod binning;
-mod brute_force;
+mod cells;
 mod error;
-mod ghosts;
-mod grid;
+mod geometry;
 #[cfg(feature = "chemfiles")]
 pub mod io;
-mod kernel;
-mod list;
 mod memory;
-mod octree;
+mod neighbor_search;
 mod options;
-mod paper_form;
+mod output;
 mod search;
-mod simulation_box;
-mod verlet;
 
+pub use cells::grid::GRID_CELL_LIMIT;
 pub use error::{Error, SINGULAR_BOX_TOLERANCE};
-pub use ghosts::ghost_is_above;
-pub use grid::GRID_CELL_LIMIT;
-pub use list::{NeighborList, Pair};
+pub use geometry::simulation_box::SimulationBox;
+pub use neighbor_search::NeighborSearch;
 pub use options::{Algorithm, Options, Traversal};
-pub use search::NeighborSearch;
-pub use simulation_box::SimulationBox;
+pub use output::ghosts::ghost_is_above;
+pub use output::list::{NeighborList, Pair};
 
 /// The paper's adjacent-leaf tables (Table A.1), generated from the rule that defines them,
 /// its Algorithm 2 over them, and Samet's recursive method it is measured against
 /// (`examples/samet.rs`).
 pub mod tables {
-    pub use crate::adjacency::{
+    pub use crate::cells::adjacency::{
         adjacent_leaf, block_direction, direction_block, samet_adjacent_leaf, MAX_DEPTH, POS, TABLE_LEN, UPPER,
     };
 }

@@ -2,7 +2,7 @@
 //! contiguously per leaf (structure of arrays), each leaf tested against itself and against
 //! its half-stencil neighbours, every pair handed to a `PairSink`.
 
-use crate::binning::Binning;
+use crate::geometry::binning::Binning;
 use crate::memory::vec_bytes;
 use std::ops::{ControlFlow, Range};
 

@@ -5,9 +5,9 @@
 //! leaves, then chain i into its leaf (`next[i]` = old head). Every unordered pair is met
 //! exactly once, when its later point is inserted.
 
-use crate::binning::Binning;
-use crate::kernel::{input_shift, norm2, pair_vector, resize_exact, PairSink};
-use crate::octree::{LeafPath, Octree, EMPTY};
+use crate::cells::octree::{LeafPath, Octree, EMPTY};
+use crate::geometry::binning::Binning;
+use crate::search::leaf_pairs::{input_shift, norm2, pair_vector, resize_exact, PairSink};
 use std::ops::ControlFlow;
 
 /// A cell structure holding one chain head per leaf (octree `hoc` entries or grid cells).

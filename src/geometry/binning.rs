@@ -4,9 +4,9 @@
 //! the same wrapped positions with the same shift vectors and agree to the last bit.
 
 use crate::error::Error;
-use crate::kernel::resize_exact;
+use crate::geometry::simulation_box::{Frame, SimulationBox};
 use crate::memory::vec_bytes;
-use crate::simulation_box::{Frame, SimulationBox};
+use crate::search::leaf_pairs::resize_exact;
 use rayon::prelude::*;
 
 /// Leaves are enlarged by this relative amount (plus an absolute amount proportional to the

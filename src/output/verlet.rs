@@ -7,13 +7,13 @@
 //! largest displacements add up to at most the skin. The filter then applies the same cutoff
 //! test as a direct search to the current positions.
 
-use crate::binning::squared_limit;
-use crate::ghosts::GhostSink;
-use crate::kernel::{hit_mask, norm2, pair_vector, PairSink, BLOCK};
-use crate::list::NeighborList;
+use crate::geometry::binning::squared_limit;
+use crate::geometry::simulation_box::{Frame, SimulationBox};
 use crate::memory::vec_bytes;
 use crate::options::Options;
-use crate::simulation_box::{Frame, SimulationBox};
+use crate::output::ghosts::GhostSink;
+use crate::output::list::NeighborList;
+use crate::search::leaf_pairs::{hit_mask, norm2, pair_vector, PairSink, BLOCK};
 use std::ops::{ControlFlow, Range};
 
 /// The skin is shortened by this times the coordinate scale before the displacement check, so

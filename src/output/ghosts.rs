@@ -15,9 +15,9 @@
 //! algorithm and traversal follows the same rule.
 
 use crate::error::Error;
-use crate::kernel::PairSink;
+use crate::geometry::simulation_box::SimulationBox;
 use crate::options::Options;
-use crate::simulation_box::SimulationBox;
+use crate::search::leaf_pairs::PairSink;
 use std::ops::ControlFlow;
 
 /// The newton-on rule of an owned-ghost pair with vector r = x_ghost - x_owned: the ghost is

@@ -1,7 +1,7 @@
 //! All pairs and all periodic images: the oracle the other searches are tested against.
 
-use crate::binning::Binning;
-use crate::kernel::{input_shift, norm2, pair_vector, PairSink};
+use crate::geometry::binning::Binning;
+use crate::search::leaf_pairs::{input_shift, norm2, pair_vector, PairSink};
 use std::ops::ControlFlow;
 
 /// Every (i, j, S) with i < j, and (i, i, S) for S > 0 in lexicographic order, over every

@@ -1,8 +1,8 @@
 //! The output of a search: a neighbour list, or pairs handed one by one to a visitor.
 
-use crate::kernel::PairSink;
 use crate::memory::vec_bytes;
 use crate::options::{Algorithm, Options};
+use crate::search::leaf_pairs::PairSink;
 use rayon::prelude::*;
 use std::ops::ControlFlow;
 

@@ -5,11 +5,11 @@
 //! lowest inner nodes hold one entry per child leaf (the paper's `hoc`): whatever the search
 //! stores there (the head of a point chain, or a leaf number). `EMPTY` marks an absent child.
 
-use crate::adjacency::{adjacent_leaf, direction_block, MAX_DEPTH};
-use crate::binning::Binning;
-use crate::kernel::{resize_exact, LeafSet, SortedPoints};
+use crate::cells::adjacency::{adjacent_leaf, direction_block, MAX_DEPTH};
+use crate::geometry::binning::Binning;
 use crate::memory::vec_bytes;
-use crate::paper_form::within_cube_step;
+use crate::search::leaf_pairs::{resize_exact, LeafSet, SortedPoints};
+use crate::search::per_particle::within_cube_step;
 use std::ops::ControlFlow;
 
 /// An absent child node or an empty leaf.

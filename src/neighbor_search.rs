@@ -1,18 +1,18 @@
 //! The reusable search state: validation, the choice of algorithm, threads, memory figures.
 
-use crate::binning::{validate, Binning};
-use crate::brute_force::search_all_pairs;
+use crate::cells::grid::{grid_cells, Grid, GridChains};
+use crate::cells::octree::{Octree, OctreeLeaves};
 use crate::error::Error;
-use crate::ghosts::{validate_ghosts, GhostSink};
-use crate::grid::{grid_cells, Grid, GridChains};
-use crate::kernel::{search_leaves, Candidates, LeafSet, PairSink};
-use crate::list::{NeighborList, Pair, PairBuffers, VisitorSink, Wanted};
+use crate::geometry::binning::{validate, Binning};
+use crate::geometry::simulation_box::SimulationBox;
 use crate::memory::vec_bytes;
-use crate::octree::{Octree, OctreeLeaves};
 use crate::options::{Algorithm, Options, Traversal};
-use crate::paper_form::search_per_particle;
-use crate::simulation_box::SimulationBox;
-use crate::verlet::Verlet;
+use crate::output::ghosts::{validate_ghosts, GhostSink};
+use crate::output::list::{NeighborList, Pair, PairBuffers, VisitorSink, Wanted};
+use crate::output::verlet::Verlet;
+use crate::search::brute_force::search_all_pairs;
+use crate::search::leaf_pairs::{search_leaves, Candidates, LeafSet, PairSink};
+use crate::search::per_particle::search_per_particle;
 use rayon::prelude::*;
 use std::ops::{ControlFlow, Range};
 

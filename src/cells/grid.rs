@@ -1,11 +1,11 @@
 //! The dense uniform grid, the paper's baseline: one cell per leaf position over the whole
 //! bounding box, empty or not. Its memory follows the volume, which is what the octree avoids.
 
-use crate::binning::Binning;
 use crate::error::Error;
-use crate::kernel::{resize_exact, LeafSet, SortedPoints};
+use crate::geometry::binning::Binning;
 use crate::memory::vec_bytes;
-use crate::paper_form::ChainIndex;
+use crate::search::leaf_pairs::{resize_exact, LeafSet, SortedPoints};
+use crate::search::per_particle::ChainIndex;
 use std::ops::ControlFlow;
 
 /// Most cells the dense grid may allocate (1 GiB of `u32` cell heads).
@@ -103,7 +103,7 @@ impl GridChains {
     pub fn reset(&mut self, binning: &Binning, cells: usize) {
         self.dims = binning.dims;
         resize_exact(&mut self.heads, cells, 0);
-        self.heads.fill(crate::octree::EMPTY);
+        self.heads.fill(crate::cells::octree::EMPTY);
     }
 
     pub fn bytes(&self) -> usize {
