@@ -1,7 +1,9 @@
 //! The reusable search state: validation, the choice of algorithm, threads, memory figures.
 
-use crate::cells::grid::{grid_cells, Grid, GridChains};
+use crate::cells::chains::GridChains;
+use crate::cells::grid::{grid_cells, Grid};
 use crate::cells::octree::{Octree, OctreeLeaves};
+use crate::cells::sorted_points::LeafSet;
 use crate::error::Error;
 use crate::geometry::binning::{validate, Binning};
 use crate::geometry::simulation_box::SimulationBox;
@@ -11,8 +13,9 @@ use crate::output::ghosts::{validate_ghosts, GhostSink};
 use crate::output::list::{NeighborList, Pair, PairBuffers, VisitorSink, Wanted};
 use crate::output::verlet::Verlet;
 use crate::search::brute_force::search_all_pairs;
-use crate::search::leaf_pairs::{search_leaves, Candidates, LeafSet, PairSink};
+use crate::search::leaf_pairs::{search_leaves, Neighborhood};
 use crate::search::per_particle::search_per_particle;
+use crate::search::PairSink;
 use rayon::prelude::*;
 use std::ops::{ControlFlow, Range};
 
@@ -54,7 +57,7 @@ pub struct NeighborSearch {
     next: Vec<u32>,
     chunks: Vec<PairBuffers>,
     /// Candidate runs, one per chunk (the first also serves the sequential searches).
-    candidates: Vec<Candidates>,
+    neighborhoods: Vec<Neighborhood>,
     list: NeighborList,
     pool: Option<(usize, rayon::ThreadPool)>,
     verlet: Verlet,
@@ -210,7 +213,7 @@ impl NeighborSearch {
         options: &Options,
     ) -> Result<(), Error> {
         let (algorithm, cells) = self.prepare(points, simbox, options)?;
-        self.candidates.iter_mut().for_each(Candidates::reset_counts);
+        self.neighborhoods.iter_mut().for_each(Neighborhood::reset_counts);
         // Nothing can fail from here on: the list is overwritten.
         let wanted = Wanted::of(options);
         self.list.buffers.reset(wanted);
@@ -235,8 +238,8 @@ impl NeighborSearch {
         self.list.cell_bytes = cell_bytes;
         self.list.search_bytes = self.binning.bytes() + structure_bytes + chunk_bytes;
         self.list.algorithm = algorithm;
-        self.list.distance_tests = self.candidates.iter().map(|c| c.tests).sum();
-        self.list.leaf_visits = self.candidates.iter().map(|c| c.visits).sum();
+        self.list.distance_tests = self.neighborhoods.iter().map(|c| c.tests).sum();
+        self.list.leaf_visits = self.neighborhoods.iter().map(|c| c.visits).sum();
         Ok(())
     }
 
@@ -325,8 +328,8 @@ impl NeighborSearch {
         let b = &self.binning;
         let traversal = options.traversal;
         let sink = &mut GhostSink::new(b.wrapped.len(), options, sink);
-        if self.candidates.is_empty() && traversal == Traversal::LeafPairs {
-            self.candidates.push(Candidates::default());
+        if self.neighborhoods.is_empty() && traversal == Traversal::LeafPairs {
+            self.neighborhoods.push(Neighborhood::default());
         }
         match (algorithm, traversal) {
             // `prepare` has resolved AUTO already.
@@ -341,11 +344,11 @@ impl NeighborSearch {
             }
             (Algorithm::Octree, Traversal::LeafPairs) => {
                 self.octree.build(b);
-                search_leaves(b, &self.octree, 0..self.octree.leaves(), &mut self.candidates[0], sink)
+                search_leaves(b, &self.octree, 0..self.octree.leaves(), &mut self.neighborhoods[0], sink)
             }
             (Algorithm::Grid, Traversal::LeafPairs) => {
                 self.grid.build(b, cells);
-                search_leaves(b, &self.grid, 0..self.grid.leaves(), &mut self.candidates[0], sink)
+                search_leaves(b, &self.grid, 0..self.grid.leaves(), &mut self.neighborhoods[0], sink)
             }
         }
     }
@@ -360,26 +363,26 @@ impl NeighborSearch {
         let binning = &self.binning;
         let out = &mut self.list.buffers;
         let points = binning.wrapped.len();
-        if self.candidates.is_empty() {
-            self.candidates.push(Candidates::default());
+        if self.neighborhoods.is_empty() {
+            self.neighborhoods.push(Neighborhood::default());
         }
         if threads == 1 || points < PARALLEL_POINTS {
-            set.search_into(binning, options, 0..set.leaf_count(), &mut self.candidates[0], out);
-            return vec_bytes(&self.candidates) + self.candidates[0].bytes();
+            set.search_into(binning, options, 0..set.leaf_count(), &mut self.neighborhoods[0], out);
+            return vec_bytes(&self.neighborhoods) + self.neighborhoods[0].bytes();
         }
         let ranges = chunk_ranges(set.sorted_start(), points);
-        if self.candidates.len() < ranges.len() {
-            self.candidates.resize_with(ranges.len(), Candidates::default);
+        if self.neighborhoods.len() < ranges.len() {
+            self.neighborhoods.resize_with(ranges.len(), Neighborhood::default);
         }
-        let work = |range: &Range<usize>, candidates: &mut Candidates, buffer: &mut PairBuffers| {
-            set.search_into(binning, options, range.clone(), candidates, buffer);
+        let work = |range: &Range<usize>, neighborhood: &mut Neighborhood, buffer: &mut PairBuffers| {
+            set.search_into(binning, options, range.clone(), neighborhood, buffer);
         };
-        let states = &mut self.candidates[..ranges.len()];
+        let states = &mut self.neighborhoods[..ranges.len()];
         run_chunks(&mut self.pool, threads, &ranges, states, &mut self.chunks, out, work);
         self.chunks.iter().map(PairBuffers::bytes).sum::<usize>()
             + vec_bytes(&self.chunks)
-            + self.candidates.iter().map(Candidates::bytes).sum::<usize>()
-            + vec_bytes(&self.candidates)
+            + self.neighborhoods.iter().map(Neighborhood::bytes).sum::<usize>()
+            + vec_bytes(&self.neighborhoods)
     }
 
     /// (cell_bytes, bytes of the structure and its per-point arrays) of the search that ran.
@@ -462,7 +465,7 @@ trait LeafSetDyn: Sync {
         binning: &Binning,
         options: &Options,
         leaves: Range<usize>,
-        candidates: &mut Candidates,
+        neighborhood: &mut Neighborhood,
         out: &mut PairBuffers,
     );
 }
@@ -479,11 +482,11 @@ impl<L: LeafSet> LeafSetDyn for L {
         binning: &Binning,
         options: &Options,
         leaves: Range<usize>,
-        candidates: &mut Candidates,
+        neighborhood: &mut Neighborhood,
         out: &mut PairBuffers,
     ) {
         let sink = &mut GhostSink::new(binning.wrapped.len(), options, out);
-        let _ = search_leaves(binning, self, leaves, candidates, sink);
+        let _ = search_leaves(binning, self, leaves, neighborhood, sink);
     }
 }
 
@@ -518,9 +521,9 @@ fn chunk_ranges(start: &[u32], points: usize) -> Vec<Range<usize>> {
 /// 3. OCTREE otherwise (sparse, clustered or huge boxes: memory follows the points).
 fn auto_choice(binning: &Binning) -> Algorithm {
     let n = binning.wrapped.len() as f64;
-    let frame = binning.frame();
+    let basis = binning.basis();
     let images: f64 =
-        (0..3).map(|k| if frame.periodic[k] { 2.0 * binning.reach[k] as f64 + 3.0 } else { 1.0 }).product();
+        (0..3).map(|k| if basis.periodic[k] { 2.0 * binning.reach[k] as f64 + 3.0 } else { 1.0 }).product();
     if n * n * images <= AUTO_BRUTE_FORCE_WORK {
         return Algorithm::BruteForce;
     }

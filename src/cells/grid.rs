@@ -1,11 +1,10 @@
 //! The dense uniform grid, the paper's baseline: one cell per leaf position over the whole
 //! bounding box, empty or not. Its memory follows the volume, which is what the octree avoids.
 
+use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::error::Error;
 use crate::geometry::binning::Binning;
-use crate::memory::vec_bytes;
-use crate::search::leaf_pairs::{resize_exact, LeafSet, SortedPoints};
-use crate::search::per_particle::ChainIndex;
+use crate::memory::{resize_exact, vec_bytes};
 use std::ops::ControlFlow;
 
 /// Most cells the dense grid may allocate (1 GiB of `u32` cell heads).
@@ -28,7 +27,7 @@ pub(crate) fn grid_cells(binning: &Binning) -> Result<usize, Error> {
 }
 
 #[inline(always)]
-fn linear(dims: [u32; 3], c: [u32; 3]) -> usize {
+pub(crate) fn linear(dims: [u32; 3], c: [u32; 3]) -> usize {
     c[0] as usize + dims[0] as usize * (c[1] as usize + dims[1] as usize * c[2] as usize)
 }
 
@@ -89,46 +88,5 @@ impl LeafSet for Grid {
             }
         }
         ControlFlow::Continue(())
-    }
-}
-
-/// The grid as the paper's linked-list method: a dense array of chain heads.
-#[derive(Debug, Default)]
-pub(crate) struct GridChains {
-    dims: [u32; 3],
-    heads: Vec<u32>,
-}
-
-impl GridChains {
-    pub fn reset(&mut self, binning: &Binning, cells: usize) {
-        self.dims = binning.dims;
-        resize_exact(&mut self.heads, cells, 0);
-        self.heads.fill(crate::cells::octree::EMPTY);
-    }
-
-    pub fn bytes(&self) -> usize {
-        vec_bytes(&self.heads)
-    }
-}
-
-impl ChainIndex for GridChains {
-    type Slot = usize;
-    type Location = usize;
-
-    fn insert(&mut self, coord: [u32; 3]) -> (usize, usize) {
-        let c = linear(self.dims, coord);
-        (c, c)
-    }
-
-    fn neighbor(&self, binning: &Binning, _: &usize, coord: [u32; 3], d: [i32; 3]) -> Option<(usize, [i32; 3])> {
-        binning.offset_leaf(coord, d).map(|(t, shift)| (linear(self.dims, t), shift))
-    }
-
-    fn head(&self, slot: usize) -> u32 {
-        self.heads[slot]
-    }
-
-    fn set_head(&mut self, slot: usize, value: u32) {
-        self.heads[slot] = value;
     }
 }

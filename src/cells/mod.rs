@@ -2,5 +2,10 @@
 //! Algorithm 1 with the adjacent-leaf tables of its Algorithm 2, and the dense grid baseline.
 
 pub(crate) mod adjacency;
+pub(crate) mod chains;
 pub(crate) mod grid;
 pub(crate) mod octree;
+pub(crate) mod sorted_points;
+
+/// An absent child node, an empty leaf, or the end of a point chain.
+pub(crate) const EMPTY: u32 = u32::MAX;

@@ -6,14 +6,11 @@
 //! stores there (the head of a point chain, or a leaf number). `EMPTY` marks an absent child.
 
 use crate::cells::adjacency::{adjacent_leaf, direction_block, MAX_DEPTH};
+use crate::cells::sorted_points::{LeafSet, SortedPoints};
+use crate::cells::EMPTY;
 use crate::geometry::binning::Binning;
-use crate::memory::vec_bytes;
-use crate::search::leaf_pairs::{resize_exact, LeafSet, SortedPoints};
-use crate::search::per_particle::within_cube_step;
+use crate::memory::{resize_exact, vec_bytes};
 use std::ops::ControlFlow;
-
-/// An absent child node or an empty leaf.
-pub(crate) const EMPTY: u32 = u32::MAX;
 
 /// Where a leaf sits in the tree: the node at each level and the child position taken.
 #[derive(Debug, Clone, Copy)]
@@ -271,6 +268,19 @@ impl LeafSet for OctreeLeaves {
         }
         ControlFlow::Continue(())
     }
+}
+
+/// `d` when Algorithm 2 can follow it: a step of at most one leaf per axis that stays inside
+/// the leaves of the binning without wrapping. Otherwise the target is looked up from the root.
+#[inline(always)]
+pub(crate) fn within_cube_step(binning: &Binning, coord: [u32; 3], d: [i32; 3]) -> Option<[i32; 3]> {
+    for k in 0..3 {
+        let t = coord[k] as i64 + d[k] as i64;
+        if d[k].abs() > 1 || t < 0 || t >= binning.dims[k] as i64 {
+            return None;
+        }
+    }
+    Some(d)
 }
 
 #[cfg(test)]

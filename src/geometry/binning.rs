@@ -4,9 +4,8 @@
 //! the same wrapped positions with the same shift vectors and agree to the last bit.
 
 use crate::error::Error;
-use crate::geometry::simulation_box::{Frame, SimulationBox};
-use crate::memory::vec_bytes;
-use crate::search::leaf_pairs::resize_exact;
+use crate::geometry::simulation_box::{Basis, SimulationBox};
+use crate::memory::{resize_exact, vec_bytes};
 use rayon::prelude::*;
 
 /// Leaves are enlarged by this relative amount (plus an absolute amount proportional to the
@@ -32,12 +31,12 @@ type Binned = ([f64; 3], [u32; 3], [i32; 3]);
 /// The wrapped position, leaf coordinates and image of one point, or the periods it lies from
 /// the box when that is more than `MAX_IMAGE`.
 #[inline]
-fn bin_point(p: &[f64; 3], frame: &Frame, dims: [u32; 3], lowest: [f64; 3], leaf_side: f64) -> Result<Binned, f64> {
-    let mut s = frame.fractional(*p);
+fn bin_point(p: &[f64; 3], basis: &Basis, dims: [u32; 3], lowest: [f64; 3], leaf_side: f64) -> Result<Binned, f64> {
+    let mut s = basis.fractional(*p);
     let mut image = [0i32; 3];
     let mut c = [0u32; 3];
     for k in 0..3 {
-        let cell = if frame.periodic[k] {
+        let cell = if basis.periodic[k] {
             let n = s[k].floor();
             if n.abs() > MAX_IMAGE {
                 return Err(n);
@@ -54,7 +53,7 @@ fn bin_point(p: &[f64; 3], frame: &Frame, dims: [u32; 3], lowest: [f64; 3], leaf
     let x = if image == [0; 3] {
         *p
     } else {
-        let v = frame.shift_vector(image);
+        let v = basis.shift_vector(image);
         [p[0] - v[0], p[1] - v[1], p[2] - v[2]]
     };
     Ok((x, c, image))
@@ -63,7 +62,7 @@ fn bin_point(p: &[f64; 3], frame: &Frame, dims: [u32; 3], lowest: [f64; 3], leaf
 /// Positions prepared for a search.
 #[derive(Debug, Default)]
 pub(crate) struct Binning {
-    pub frame: Option<Frame>,
+    pub basis: Option<Basis>,
     /// Leaves along each axis (on periodic axes they tile the period exactly).
     pub dims: [u32; 3],
     /// How many leaves apart two points closer than the cutoff can be, per axis.
@@ -100,22 +99,10 @@ impl Binning {
         if !(1..=MAX_LEAF_DIVISIONS).contains(&divisions) {
             return Err(Error::InvalidLeafDivisions(divisions));
         }
-        let frame = Frame::new(simbox)?;
-        let periodic = frame.periodic;
+        let basis = Basis::new(simbox)?;
+        let periodic = basis.periodic;
 
-        let mut scale: f64 = 0.0;
-        for p in points {
-            for v in p {
-                scale = scale.max(v.abs());
-            }
-        }
-        for k in 0..3 {
-            if periodic[k] {
-                for v in frame.basis[k] {
-                    scale = scale.max(v.abs());
-                }
-            }
-        }
+        let scale = basis.coordinate_scale(points);
         // The reach of the cutoff; leaves are a `divisions`-th of it.
         let reach_side = cutoff * (1.0 + LEAF_MARGIN_RELATIVE) + LEAF_MARGIN_ABSOLUTE * scale;
         let leaf_side = reach_side / divisions as f64;
@@ -129,7 +116,7 @@ impl Binning {
         // (Only open axes need the extent: a fully periodic box skips this pass.)
         if !periodic.iter().all(|&p| p) {
             for p in points {
-                let s = frame.fractional(*p);
+                let s = basis.fractional(*p);
                 for k in 0..3 {
                     if !periodic[k] {
                         lowest[k] = lowest[k].min(s[k]);
@@ -144,7 +131,7 @@ impl Binning {
         let mut stencil = 1.0;
         for k in 0..3 {
             let leaves = if periodic[k] {
-                (frame.face_distance[k] / leaf_side).floor().max(1.0)
+                (basis.face_distance[k] / leaf_side).floor().max(1.0)
             } else if points.is_empty() {
                 1.0
             } else {
@@ -157,7 +144,7 @@ impl Binning {
             if periodic[k] {
                 // Leaves are at least `leaf_side` wide unless the box is narrower than the cutoff,
                 // where one leaf spans the box and several images must be visited.
-                let width = frame.face_distance[k] / leaves;
+                let width = basis.face_distance[k] / leaves;
                 reach[k] = (reach_side / width).ceil().clamp(1.0, 1e9) as i32;
             }
             stencil *= (2 * reach[k] + 1) as f64;
@@ -171,7 +158,7 @@ impl Binning {
         resize_exact(&mut self.wrapped, n, [0.0; 3]);
         resize_exact(&mut self.coords, n, [0; 3]);
         resize_exact(&mut self.image, if any_periodic { n } else { 0 }, [0; 3]);
-        let leaf_of = |p: &[f64; 3]| bin_point(p, &frame, dims, lowest, leaf_side);
+        let leaf_of = |p: &[f64; 3]| bin_point(p, &basis, dims, lowest, leaf_side);
         let fill = |points: &[[f64; 3]], wrapped: &mut [[f64; 3]], coords: &mut [[u32; 3]], image: &mut [[i32; 3]]| {
             for (k, p) in points.iter().enumerate() {
                 let (x, c, i) = leaf_of(p)?;
@@ -219,12 +206,12 @@ impl Binning {
         self.reach = reach;
         self.cutoff2 = cutoff * cutoff;
         self.inclusive = inclusive;
-        self.frame = Some(frame);
+        self.basis = Some(basis);
         Ok(())
     }
 
-    pub fn frame(&self) -> &Frame {
-        self.frame.as_ref().expect("prepare succeeded")
+    pub fn basis(&self) -> &Basis {
+        self.basis.as_ref().expect("prepare succeeded")
     }
 
     /// The largest squared distance that passes the cutoff test: cutoff^2 when inclusive, the
@@ -254,7 +241,7 @@ impl Binning {
     /// falls outside an open axis.
     #[inline]
     pub fn offset_leaf(&self, coord: [u32; 3], offset: [i32; 3]) -> Option<([u32; 3], [i32; 3])> {
-        let periodic = self.frame().periodic;
+        let periodic = self.basis().periodic;
         let mut target = [0u32; 3];
         let mut shift = [0i32; 3];
         for k in 0..3 {

@@ -1,4 +1,4 @@
-//! Layer 1, geometry: the periodic box and its coordinate frame, and the binning of positions
+//! Layer 1, geometry: the periodic box and its coordinate basis, and the binning of positions
 //! into leaf coordinates that every search starts from.
 
 pub(crate) mod binning;

@@ -90,12 +90,12 @@ impl Default for SimulationBox {
     }
 }
 
-/// The coordinate frame a search works in: the periodic rows completed by orthonormal vectors
+/// The coordinate basis a search works in: the periodic rows completed by orthonormal vectors
 /// on the open axes, so that fractional coordinates along open axes are plain distances.
 #[derive(Debug, Clone)]
-pub(crate) struct Frame {
+pub(crate) struct Basis {
     /// Basis rows: periodic rows as given, open axes completed.
-    pub basis: [[f64; 3]; 3],
+    pub rows: [[f64; 3]; 3],
     /// Inverse of the basis (x = s . basis, s = x . inverse).
     pub inverse: Matrix3<f64>,
     /// Distance between opposite faces along each axis (1 on open axes).
@@ -103,8 +103,8 @@ pub(crate) struct Frame {
     pub periodic: [bool; 3],
 }
 
-impl Frame {
-    pub fn new(simbox: &SimulationBox) -> Result<Frame, Error> {
+impl Basis {
+    pub fn new(simbox: &SimulationBox) -> Result<Basis, Error> {
         let periodic = simbox.periodic;
         let mut lengths = [0.0; 3];
         for k in 0..3 {
@@ -132,7 +132,14 @@ impl Frame {
                 *h = 1.0 / inverse.column(k).norm();
             }
         }
-        Ok(Frame { basis, inverse, face_distance, periodic })
+        Ok(Basis { rows: basis, inverse, face_distance, periodic })
+    }
+
+    /// The coordinate scale of a system: the largest |coordinate| of the points and of the
+    /// periodic rows. Rounding margins (leaf sizes, the Verlet skin check) are proportional to it.
+    pub fn coordinate_scale(&self, points: &[[f64; 3]]) -> f64 {
+        let rows = (0..3).filter(|&k| self.periodic[k]).map(|k| &self.rows[k]);
+        points.iter().chain(rows).flatten().fold(0.0f64, |m, v| m.max(v.abs()))
     }
 
     /// Fractional coordinates s = x . inverse.
@@ -151,7 +158,7 @@ impl Frame {
             if shift[k] != 0 {
                 let s = shift[k] as f64;
                 for (c, vc) in v.iter_mut().enumerate() {
-                    *vc += s * self.basis[k][c];
+                    *vc += s * self.rows[k][c];
                 }
             }
         }
@@ -215,10 +222,10 @@ mod tests {
     #[test]
     fn open_axes_are_completed_orthonormally() {
         let b = SimulationBox::new([[3.0, 1.0, 0.0], [0.0; 3], [0.0; 3]], [true, false, false]);
-        let f = Frame::new(&b).unwrap();
+        let f = Basis::new(&b).unwrap();
         for k in 1..3 {
-            assert!((norm(f.basis[k]) - 1.0).abs() < 1e-14);
-            let dot: f64 = (0..3).map(|c| f.basis[k][c] * f.basis[0][c]).sum();
+            assert!((norm(f.rows[k]) - 1.0).abs() < 1e-14);
+            let dot: f64 = (0..3).map(|c| f.rows[k][c] * f.rows[0][c]).sum();
             assert!(dot.abs() < 1e-14);
             assert!((f.face_distance[k] - 1.0).abs() < 1e-14);
         }
@@ -228,22 +235,22 @@ mod tests {
     #[test]
     fn singular_boxes_are_refused() {
         let flat = SimulationBox::new([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 1e-13]], [true; 3]);
-        assert!(matches!(Frame::new(&flat), Err(Error::SingularBox { .. })));
+        assert!(matches!(Basis::new(&flat), Err(Error::SingularBox { .. })));
         let parallel = SimulationBox::new([[1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0; 3]], [true, true, false]);
-        assert!(matches!(Frame::new(&parallel), Err(Error::SingularBox { .. })));
+        assert!(matches!(Basis::new(&parallel), Err(Error::SingularBox { .. })));
         let zero = SimulationBox::new([[0.0; 3]; 3], [false, true, false]);
-        assert!(matches!(Frame::new(&zero), Err(Error::SingularBox { .. })));
+        assert!(matches!(Basis::new(&zero), Err(Error::SingularBox { .. })));
         let nan = SimulationBox::new([[f64::NAN, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [true; 3]);
-        assert_eq!(Frame::new(&nan).unwrap_err(), Error::NonFiniteBox { row: 0 });
+        assert_eq!(Basis::new(&nan).unwrap_err(), Error::NonFiniteBox { row: 0 });
         // Rows of open axes are ignored, even NaN ones.
         let ignored = SimulationBox::new([[f64::NAN; 3], [0.0, 1.0, 0.0], [0.0; 3]], [false, true, false]);
-        assert!(Frame::new(&ignored).is_ok());
+        assert!(Basis::new(&ignored).is_ok());
     }
 
     #[test]
     fn face_distances_of_a_triclinic_cell() {
         let b = SimulationBox::new([[4.0, 0.0, 0.0], [2.0, 4.0, 0.0], [0.0, 0.0, 5.0]], [true; 3]);
-        let f = Frame::new(&b).unwrap();
+        let f = Basis::new(&b).unwrap();
         // Area 16 spread over the other row's length.
         assert!((f.face_distance[0] - 16.0 / 20f64.sqrt()).abs() < 1e-12);
         assert!((f.face_distance[1] - 4.0).abs() < 1e-12);

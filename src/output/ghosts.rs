@@ -17,7 +17,7 @@
 use crate::error::Error;
 use crate::geometry::simulation_box::SimulationBox;
 use crate::options::Options;
-use crate::search::leaf_pairs::PairSink;
+use crate::search::PairSink;
 use std::ops::ControlFlow;
 
 /// The newton-on rule of an owned-ghost pair with vector r = x_ghost - x_owned: the ghost is

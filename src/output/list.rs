@@ -2,7 +2,7 @@
 
 use crate::memory::vec_bytes;
 use crate::options::{Algorithm, Options};
-use crate::search::leaf_pairs::PairSink;
+use crate::search::PairSink;
 use rayon::prelude::*;
 use std::ops::ControlFlow;
 

@@ -8,12 +8,12 @@
 //! test as a direct search to the current positions.
 
 use crate::geometry::binning::squared_limit;
-use crate::geometry::simulation_box::{Frame, SimulationBox};
+use crate::geometry::simulation_box::{Basis, SimulationBox};
 use crate::memory::vec_bytes;
 use crate::options::Options;
 use crate::output::ghosts::GhostSink;
 use crate::output::list::NeighborList;
-use crate::search::leaf_pairs::{hit_mask, norm2, pair_vector, PairSink, BLOCK};
+use crate::search::{hit_mask, norm2, pair_vector, PairSink, BLOCK};
 use std::ops::{ControlFlow, Range};
 
 /// The skin is shortened by this times the coordinate scale before the displacement check, so
@@ -34,7 +34,7 @@ pub(crate) struct Verlet {
 #[derive(Debug, Clone)]
 struct Built {
     simbox: SimulationBox,
-    frame: Frame,
+    basis: Basis,
     options: Options,
     /// Largest |coordinate| or box entry at the build.
     scale: f64,
@@ -81,14 +81,11 @@ impl Verlet {
 
     /// Records the inputs the candidates now in `self.candidates` were built from.
     pub fn record(&mut self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) {
-        let frame = Frame::new(simbox).expect("the build validated the box");
-        let mut scale = points.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-        for k in (0..3).filter(|&k| frame.periodic[k]) {
-            scale = frame.basis[k].iter().fold(scale, |m, v| m.max(v.abs()));
-        }
+        let basis = Basis::new(simbox).expect("the build validated the box");
+        let scale = basis.coordinate_scale(points);
         self.reference.clear();
         self.reference.extend_from_slice(points);
-        self.built_for = Some(Built { simbox: *simbox, frame, options: *options, scale });
+        self.built_for = Some(Built { simbox: *simbox, basis, options: *options, scale });
     }
 
     /// Forgets the build: the next call rebuilds.
@@ -119,8 +116,8 @@ impl Verlet {
         let limit = squared_limit(options.cutoff * options.cutoff, options.inclusive);
         let pairs = &self.candidates.pairs()[range.clone()];
         match self.candidates.shifts() {
-            Some(shifts) => filter_blocks::<true, _>(points, &built.frame, pairs, &shifts[range], limit, &mut sink),
-            None => filter_blocks::<false, _>(points, &built.frame, pairs, &[], limit, &mut sink),
+            Some(shifts) => filter_blocks::<true, _>(points, &built.basis, pairs, &shifts[range], limit, &mut sink),
+            None => filter_blocks::<false, _>(points, &built.basis, pairs, &[], limit, &mut sink),
         }
     }
 }
@@ -131,7 +128,7 @@ impl Verlet {
 /// stored.
 fn filter_blocks<const PERIODIC: bool, S: PairSink>(
     points: &[[f64; 3]],
-    frame: &Frame,
+    basis: &Basis,
     pairs: &[[u32; 2]],
     shifts: &[[i32; 3]],
     limit: f64,
@@ -142,7 +139,7 @@ fn filter_blocks<const PERIODIC: bool, S: PairSink>(
     for (b, pairs) in pairs.chunks(BLOCK).enumerate() {
         let shifts = if PERIODIC { &shifts[b * BLOCK..b * BLOCK + pairs.len()] } else { &[] };
         for (k, &[i, j]) in pairs.iter().enumerate() {
-            let v = if PERIODIC { frame.shift_vector(shifts[k]) } else { [0.0; 3] };
+            let v = if PERIODIC { basis.shift_vector(shifts[k]) } else { [0.0; 3] };
             r[k] = pair_vector(points[i as usize], points[j as usize], v);
             d2[k] = norm2(r[k]);
         }

@@ -5,3 +5,49 @@
 pub(crate) mod brute_force;
 pub(crate) mod leaf_pairs;
 pub(crate) mod per_particle;
+
+use std::ops::ControlFlow;
+
+/// Receives each pair found: original indices, shift of the input positions, r_ij, |r_ij|^2.
+pub(crate) trait PairSink {
+    fn pair(&mut self, i: u32, j: u32, shift: [i32; 3], vector: [f64; 3], d2: f64) -> ControlFlow<()>;
+}
+
+/// The vector between two wrapped points under a leaf-level shift vector `v`, computed as
+/// (x_j - x_i) + v: swapping i and j and negating v negates it exactly, so both orientations of
+/// a pair (and every algorithm) see the same squared distance.
+#[inline(always)]
+pub(crate) fn pair_vector(xi: [f64; 3], xj: [f64; 3], v: [f64; 3]) -> [f64; 3] {
+    [(xj[0] - xi[0]) + v[0], (xj[1] - xi[1]) + v[1], (xj[2] - xi[2]) + v[2]]
+}
+
+#[inline(always)]
+pub(crate) fn norm2(r: [f64; 3]) -> f64 {
+    r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
+}
+
+/// The shift of the input positions for a pair found with leaf-level shift `s` between the
+/// wrapped points in slots a and b of `image`: x = x' + image . rows, so S = s - image_b + image_a.
+#[inline(always)]
+pub(crate) fn input_shift(image: &[[i32; 3]], a: usize, b: usize, s: [i32; 3]) -> [i32; 3] {
+    if image.is_empty() {
+        return s;
+    }
+    let (ia, ib) = (image[a], image[b]);
+    [s[0] - ib[0] + ia[0], s[1] - ib[1] + ia[1], s[2] - ib[2] + ia[2]]
+}
+
+/// Candidates tested per block: squared distances first (a loop the compiler vectorises),
+/// then a bit mask of the accepted ones, whose set bits are handed to the sink: no branch
+/// per candidate (most of them fail, too unpredictably for a branch predictor).
+pub(crate) const BLOCK: usize = 64;
+
+/// Bit k set when `d2[k]` is within the limit (at most `BLOCK` entries).
+#[inline(always)]
+pub(crate) fn hit_mask(d2: &[f64], limit: f64) -> u64 {
+    let mut mask = 0u64;
+    for (k, &d) in d2.iter().enumerate() {
+        mask |= ((d <= limit) as u64) << k;
+    }
+    mask
+}
