@@ -13,8 +13,8 @@
  */
 typedef enum octocell_algorithm {
   /**
-   * Brute force for a handful of points, the grid when it has at most 8 cells per point,
-   * the octree otherwise.
+   * The one expected fastest, by the rule of the Rust crate's `Algorithm::Auto` (brute
+   * force for a handful of points, the grid for dense systems, the octree otherwise).
    */
   OCTOCELL_AUTO = 0,
   /**

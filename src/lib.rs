@@ -27,6 +27,7 @@
 #![deny(missing_docs)]
 
 mod cells;
+mod direct_search;
 mod error;
 mod geometry;
 #[cfg(feature = "chemfiles")]

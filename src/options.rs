@@ -12,10 +12,18 @@
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum Algorithm {
-    /// Picks the one expected fastest, in this order: BRUTE_FORCE when n^2 times the
-    /// periodic images it would visit is at most 4096 (a handful of points); GRID when the
-    /// dense grid has at most 8 cells per point (a dense or moderately dilute system); OCTREE otherwise (sparse,
-    /// clustered, or in a huge box). [`NeighborList::algorithm`](crate::NeighborList::algorithm)
+    /// Picks the one expected fastest. This is the rule, written here only (the README, the
+    /// C header and the Python docs refer to it):
+    /// 1. BRUTE_FORCE when n^2 times the periodic images it would visit is at most 4096 (a
+    ///    handful of points: building cells costs more than testing every pair);
+    /// 2. GRID when the dense grid has at most 8 cells per point (a dense or moderately dilute
+    ///    system: the grid's flat indexing is the cheapest neighbour finding, and its 4-byte
+    ///    cells take at most 32 bytes per point, less than the search's sorted copy of the
+    ///    points; measured in docs/benchmarks.md: a gas of 6 cells per point, 3.1 ms on the
+    ///    grid against 5.0 on the octree; a droplet of 84 cells per point, 19 ms against 10);
+    /// 3. OCTREE otherwise (sparse, clustered or huge boxes: memory follows the points).
+    ///
+    /// The traversal is the one asked for. [`NeighborList::algorithm`](crate::NeighborList::algorithm)
     /// tells which ran.
     #[default]
     Auto,
@@ -26,6 +34,11 @@ pub enum Algorithm {
     /// All pairs and images: the test oracle.
     BruteForce,
 }
+
+/// Rule 1 of [`Algorithm::Auto`]: the brute force when n^2 times the images is at most this.
+pub(crate) const AUTO_BRUTE_FORCE_WORK: f64 = 4096.0;
+/// Rule 2 of [`Algorithm::Auto`]: the grid when it has at most this many cells per point.
+pub(crate) const AUTO_GRID_CELLS_PER_POINT: f64 = 8.0;
 
 /// How the octree and the grid walk their cells.
 ///

@@ -52,8 +52,8 @@ pub enum octocell_status {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum octocell_algorithm {
-    /// Brute force for a handful of points, the grid when it has at most 8 cells per point,
-    /// the octree otherwise.
+    /// The one expected fastest, by the rule of the Rust crate's `Algorithm::Auto` (brute
+    /// force for a handful of points, the grid for dense systems, the octree otherwise).
     OCTOCELL_AUTO = 0,
     /// The octree linked-list cell list of Ryu (2013): memory follows the points.
     OCTOCELL_OCTREE = 1,

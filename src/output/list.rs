@@ -152,6 +152,26 @@ impl PairSink for PairBuffers {
     }
 }
 
+/// Where a search writes its pairs: the list's buffers, which the leaf-pair search may fill in
+/// parallel chunks, or a visitor, called in order on the calling thread.
+pub(crate) trait Destination: PairSink {
+    /// The buffers parallel chunks are appended to, or None when the pairs must come in order
+    /// on the calling thread.
+    fn buffers(&mut self) -> Option<&mut PairBuffers>;
+}
+
+impl Destination for PairBuffers {
+    fn buffers(&mut self) -> Option<&mut PairBuffers> {
+        Some(self)
+    }
+}
+
+impl<F: FnMut(Pair) -> ControlFlow<()>> Destination for VisitorSink<F> {
+    fn buffers(&mut self) -> Option<&mut PairBuffers> {
+        None
+    }
+}
+
 /// Hands each pair to a closure; a full list calls it for both orientations.
 pub(crate) struct VisitorSink<F> {
     pub full: bool,

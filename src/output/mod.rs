@@ -1,6 +1,8 @@
 //! Layer 4, output: where the pairs go. The neighbour list, the visitor, the ghost rule of
-//! domain-decomposed codes, and the Verlet candidates kept between calls.
+//! domain-decomposed codes, the Verlet candidates kept between calls, and the threads that
+//! fill a list in parallel chunks.
 
 pub(crate) mod ghosts;
 pub(crate) mod list;
+pub(crate) mod parallel;
 pub(crate) mod verlet;

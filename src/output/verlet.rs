@@ -7,12 +7,14 @@
 //! largest displacements add up to at most the skin. The filter then applies the same cutoff
 //! test as a direct search to the current positions.
 
-use crate::geometry::binning::squared_limit;
+use crate::error::Error;
+use crate::geometry::binning::{squared_limit, validate};
 use crate::geometry::simulation_box::{Basis, SimulationBox};
 use crate::memory::vec_bytes;
 use crate::options::Options;
-use crate::output::ghosts::GhostSink;
-use crate::output::list::NeighborList;
+use crate::output::ghosts::{validate_ghosts, GhostSink};
+use crate::output::list::{NeighborList, PairBuffers, Wanted};
+use crate::output::parallel::{candidate_chunks, thread_count, Parallel, CANDIDATES_PER_CHUNK};
 use crate::search::{hit_mask, norm2, pair_vector, PairSink, BLOCK};
 use std::ops::{ControlFlow, Range};
 
@@ -24,7 +26,7 @@ const ROUNDING_MARGIN: f64 = 1e-12;
 #[derive(Debug, Default)]
 pub(crate) struct Verlet {
     /// Half list with shifts of every pair within cutoff + skin at the build.
-    pub candidates: NeighborList,
+    candidates: NeighborList,
     /// Input positions at the build.
     reference: Vec<[f64; 3]>,
     /// What the candidates were built for; `None` before the first build.
@@ -41,8 +43,72 @@ struct Built {
 }
 
 impl Verlet {
+    /// Brings the candidates up to date for these inputs: checks them as a direct search
+    /// would (also when the candidates are reused), and when a build is due runs `build` (a
+    /// direct search with the given options into the given list) at cutoff + skin. Returns
+    /// whether it built. On error the caller's list is untouched and the next call builds.
+    pub fn update(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+        build: impl FnOnce(&Options, &mut NeighborList) -> Result<(), Error>,
+    ) -> Result<bool, Error> {
+        if !(options.skin.is_finite() && options.skin >= 0.0) {
+            return Err(Error::InvalidSkin(options.skin));
+        }
+        // The cutoff itself is checked: cutoff + skin may be positive when the cutoff is not.
+        validate(points, options.cutoff)?;
+        validate_ghosts(points.len(), simbox, options)?;
+        if !self.needs_rebuild(points, simbox, options) {
+            return Ok(false);
+        }
+        let built = build(&Self::build_options(options, simbox), &mut self.candidates);
+        if built.is_err() {
+            self.clear();
+        }
+        built?;
+        self.record(points, simbox, options);
+        Ok(true)
+    }
+
+    /// Filters the candidates at the cutoff into `list` (in parallel chunks when the call
+    /// allows threads and there are enough candidates), with the memory figures of the build
+    /// and the tests of this call.
+    pub fn filter_into_list(
+        &self,
+        points: &[[f64; 3]],
+        options: &Options,
+        rebuilt: bool,
+        parallel: &mut Parallel,
+        list: &mut NeighborList,
+    ) {
+        list.buffers.reset(Wanted::of(options));
+        let threads = thread_count(options);
+        let candidates = self.len();
+        let mut chunk_bytes = 0;
+        if threads == 1 || candidates < 2 * CANDIDATES_PER_CHUNK {
+            let _ = self.filter(points, options, 0..candidates, &mut list.buffers);
+        } else {
+            let ranges = candidate_chunks(candidates);
+            let work = |range: &Range<usize>, _: &mut (), buffer: &mut PairBuffers| {
+                let _ = self.filter(points, options, range.clone(), buffer);
+            };
+            parallel.run_chunks(threads, &ranges, &mut vec![(); ranges.len()], &mut list.buffers, work);
+            chunk_bytes = parallel.chunk_bytes();
+        }
+        let build = &self.candidates;
+        list.cell_bytes = build.cell_bytes;
+        list.search_bytes = build.search_bytes + self.bytes() + chunk_bytes;
+        list.algorithm = build.algorithm;
+        list.rebuilt = rebuilt;
+        // The filter tests every candidate once; the build's tests count when it ran.
+        list.distance_tests = candidates as u64 + if rebuilt { build.distance_tests } else { 0 };
+        list.leaf_visits = if rebuilt { build.leaf_visits } else { 0 };
+    }
+
     /// Whether the candidates must be rebuilt for these (validated) inputs.
-    pub fn needs_rebuild(&self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) -> bool {
+    fn needs_rebuild(&self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) -> bool {
         let mut largest = [0.0f64; 2];
         let same_input = match &self.built_for {
             Some(b) => {
@@ -65,7 +131,7 @@ impl Verlet {
     /// The options of the candidate search: a half list at cutoff + skin, inclusive, with
     /// shifts when an axis is periodic, with every owned-ghost pair (the newton rule depends on
     /// the current positions, so the filter applies it).
-    pub fn build_options(options: &Options, simbox: &SimulationBox) -> Options {
+    fn build_options(options: &Options, simbox: &SimulationBox) -> Options {
         Options {
             cutoff: options.cutoff + options.skin,
             full: false,
@@ -80,7 +146,7 @@ impl Verlet {
     }
 
     /// Records the inputs the candidates now in `self.candidates` were built from.
-    pub fn record(&mut self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) {
+    fn record(&mut self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) {
         let basis = Basis::new(simbox).expect("the build validated the box");
         let scale = basis.coordinate_scale(points);
         self.reference.clear();
@@ -89,7 +155,7 @@ impl Verlet {
     }
 
     /// Forgets the build: the next call rebuilds.
-    pub fn clear(&mut self) {
+    fn clear(&mut self) {
         self.built_for = None;
     }
 

@@ -1,0 +1,219 @@
+//! One direct search: validate and bin the input, resolve AUTO to the form that runs, build
+//! its cells, run it into a destination, report its bytes. Nothing is kept for the caller but
+//! the buffers, reused by the next call.
+
+use crate::cells::chains::GridChains;
+use crate::cells::grid::{grid_cells, Grid};
+use crate::cells::octree::{Octree, OctreeLeaves};
+use crate::cells::sorted_points::LeafSet;
+use crate::error::Error;
+use crate::geometry::binning::Binning;
+use crate::geometry::simulation_box::SimulationBox;
+use crate::memory::vec_bytes;
+use crate::options::{Algorithm, Options, Traversal, AUTO_BRUTE_FORCE_WORK, AUTO_GRID_CELLS_PER_POINT};
+use crate::output::ghosts::{validate_ghosts, GhostSink};
+use crate::output::list::{Destination, NeighborList, PairBuffers, Wanted};
+use crate::output::parallel::{leaf_chunks, thread_count, Parallel, PARALLEL_POINTS};
+use crate::search::brute_force::search_all_pairs;
+use crate::search::leaf_pairs::{search_leaves, Neighborhood};
+use crate::search::per_particle::search_per_particle;
+use std::ops::{ControlFlow, Range};
+
+/// The search that runs, once AUTO is resolved: `Algorithm::Auto` never gets past `prepare`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Form {
+    BruteForce,
+    LeafPairs(Cells),
+    PerParticle(Cells),
+}
+
+/// The cell structure of a form.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Cells {
+    Octree,
+    /// The dense grid and its cell count.
+    Grid(usize),
+}
+
+impl Form {
+    /// The algorithm a list reports.
+    fn algorithm(self) -> Algorithm {
+        match self {
+            Form::BruteForce => Algorithm::BruteForce,
+            Form::LeafPairs(Cells::Octree) | Form::PerParticle(Cells::Octree) => Algorithm::Octree,
+            Form::LeafPairs(Cells::Grid(_)) | Form::PerParticle(Cells::Grid(_)) => Algorithm::Grid,
+        }
+    }
+}
+
+/// Everything a direct search holds between calls: binning, cells, scratch, threads.
+#[derive(Debug, Default)]
+pub(crate) struct DirectSearch {
+    binning: Binning,
+    octree: OctreeLeaves,
+    grid: Grid,
+    tree_chains: Octree,
+    grid_chains: GridChains,
+    next: Vec<u32>,
+    /// One per parallel chunk (the first also serves the sequential search).
+    neighborhoods: Vec<Neighborhood>,
+    pub parallel: Parallel,
+}
+
+impl DirectSearch {
+    /// A direct search at `options.cutoff` into `list`. On error `list` is untouched.
+    pub fn search_into(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+        list: &mut NeighborList,
+    ) -> Result<(), Error> {
+        let form = self.prepare(points, simbox, options)?;
+        // Nothing can fail from here on: the list is overwritten.
+        self.neighborhoods.iter_mut().for_each(Neighborhood::reset_counts);
+        list.buffers.reset(Wanted::of(options));
+        let (_, scratch_bytes) = self.run(form, options, thread_count(options), &mut list.buffers);
+        let (cell_bytes, structure_bytes) = self.structure_bytes(form);
+        list.cell_bytes = cell_bytes;
+        list.search_bytes = self.binning.bytes() + structure_bytes + scratch_bytes;
+        list.algorithm = form.algorithm();
+        list.distance_tests = self.neighborhoods.iter().map(|c| c.tests).sum();
+        list.leaf_visits = self.neighborhoods.iter().map(|c| c.visits).sum();
+        Ok(())
+    }
+
+    /// Validates and bins the input, and resolves AUTO.
+    pub fn prepare(&mut self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) -> Result<Form, Error> {
+        validate_ghosts(points.len(), simbox, options)?;
+        let threads = thread_count(options);
+        let binning = &mut self.binning;
+        let mut bin = |parallel| {
+            binning.prepare(points, simbox, options.cutoff, options.inclusive, options.leaf_divisions, parallel)
+        };
+        if threads > 1 {
+            let mut result = Ok(());
+            self.parallel.install(threads, || result = bin(true));
+            result?;
+        } else {
+            bin(false)?;
+        }
+        self.binning.owned = if options.ghosts == 0 { u32::MAX } else { (points.len() - options.ghosts) as u32 };
+        let cells = match options.algorithm {
+            Algorithm::Auto => return Ok(auto_form(&self.binning, options.traversal)),
+            Algorithm::BruteForce => return Ok(Form::BruteForce),
+            Algorithm::Octree => Cells::Octree,
+            Algorithm::Grid => Cells::Grid(grid_cells(&self.binning)?),
+        };
+        Ok(match options.traversal {
+            Traversal::LeafPairs => Form::LeafPairs(cells),
+            Traversal::PerParticle => Form::PerParticle(cells),
+        })
+    }
+
+    /// Runs the search of `form` (the binning prepared) into `out`, on up to `threads`
+    /// threads. Returns whether the destination stopped it, and the bytes of its scratch.
+    pub fn run<D: Destination>(
+        &mut self,
+        form: Form,
+        options: &Options,
+        threads: usize,
+        out: &mut D,
+    ) -> (ControlFlow<()>, usize) {
+        let b = &self.binning;
+        let n = b.wrapped.len();
+        match form {
+            Form::BruteForce => (search_all_pairs(b, &mut GhostSink::new(n, options, out)), 0),
+            Form::PerParticle(Cells::Octree) => {
+                self.tree_chains.reset(b.dims);
+                (search_per_particle(b, &mut self.tree_chains, &mut self.next, &mut GhostSink::new(n, options, out)), 0)
+            }
+            Form::PerParticle(Cells::Grid(cells)) => {
+                self.grid_chains.reset(b, cells);
+                (search_per_particle(b, &mut self.grid_chains, &mut self.next, &mut GhostSink::new(n, options, out)), 0)
+            }
+            Form::LeafPairs(Cells::Octree) => {
+                self.octree.build(b);
+                leaf_pairs(b, &self.octree, options, threads, &mut self.neighborhoods, &mut self.parallel, out)
+            }
+            Form::LeafPairs(Cells::Grid(cells)) => {
+                self.grid.build(b, cells);
+                leaf_pairs(b, &self.grid, options, threads, &mut self.neighborhoods, &mut self.parallel, out)
+            }
+        }
+    }
+
+    /// (cell_bytes, bytes of the structure and its per-point arrays) of the search that ran.
+    fn structure_bytes(&self, form: Form) -> (usize, usize) {
+        match form {
+            Form::BruteForce => (0, 0),
+            Form::LeafPairs(Cells::Octree) => (self.octree.cell_bytes(), self.octree.search_bytes()),
+            Form::LeafPairs(Cells::Grid(_)) => (self.grid.cell_bytes(), self.grid.search_bytes()),
+            Form::PerParticle(Cells::Octree) => {
+                let cells = self.tree_chains.bytes();
+                (cells, cells + vec_bytes(&self.next))
+            }
+            Form::PerParticle(Cells::Grid(_)) => {
+                let cells = self.grid_chains.bytes();
+                (cells, cells + vec_bytes(&self.next))
+            }
+        }
+    }
+}
+
+/// The leaf-pair search of a built leaf set into `out`: over chunks of leaves in parallel
+/// when threads are allowed, there are enough points and `out` takes chunks, else in order on
+/// the calling thread. Returns whether `out` stopped it, and the bytes of its scratch.
+fn leaf_pairs<L: LeafSet, D: Destination>(
+    binning: &Binning,
+    set: &L,
+    options: &Options,
+    threads: usize,
+    neighborhoods: &mut Vec<Neighborhood>,
+    parallel: &mut Parallel,
+    out: &mut D,
+) -> (ControlFlow<()>, usize) {
+    let points = binning.wrapped.len();
+    if neighborhoods.is_empty() {
+        neighborhoods.push(Neighborhood::default());
+    }
+    if threads > 1 && points >= PARALLEL_POINTS {
+        if let Some(buffers) = out.buffers() {
+            let ranges = leaf_chunks(&set.sorted().start, points);
+            if neighborhoods.len() < ranges.len() {
+                neighborhoods.resize_with(ranges.len(), Neighborhood::default);
+            }
+            let work = |range: &Range<usize>, neighborhood: &mut Neighborhood, buffer: &mut PairBuffers| {
+                let sink = &mut GhostSink::new(points, options, buffer);
+                let _ = search_leaves(binning, set, range.clone(), neighborhood, sink);
+            };
+            parallel.run_chunks(threads, &ranges, &mut neighborhoods[..ranges.len()], buffers, work);
+            let scratch = parallel.chunk_bytes()
+                + neighborhoods.iter().map(Neighborhood::bytes).sum::<usize>()
+                + vec_bytes(neighborhoods);
+            return (ControlFlow::Continue(()), scratch);
+        }
+    }
+    let sink = &mut GhostSink::new(points, options, out);
+    let flow = search_leaves(binning, set, 0..set.leaves(), &mut neighborhoods[0], sink);
+    (flow, vec_bytes(neighborhoods) + neighborhoods[0].bytes())
+}
+
+/// The rule of [`Algorithm::Auto`], on the binned input.
+fn auto_form(binning: &Binning, traversal: Traversal) -> Form {
+    let n = binning.wrapped.len() as f64;
+    let basis = binning.basis();
+    let images: f64 =
+        (0..3).map(|k| if basis.periodic[k] { 2.0 * binning.reach[k] as f64 + 3.0 } else { 1.0 }).product();
+    if n * n * images <= AUTO_BRUTE_FORCE_WORK {
+        return Form::BruteForce;
+    }
+    let cells = match grid_cells(binning) {
+        Ok(cells) if cells as f64 <= AUTO_GRID_CELLS_PER_POINT * n => Cells::Grid(cells),
+        _ => Cells::Octree,
+    };
+    match traversal {
+        Traversal::LeafPairs => Form::LeafPairs(cells),
+        Traversal::PerParticle => Form::PerParticle(cells),
+    }
+}
