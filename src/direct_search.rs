@@ -11,7 +11,7 @@ use crate::geometry::binning::Binning;
 use crate::geometry::simulation_box::SimulationBox;
 use crate::memory::vec_bytes;
 use crate::options::{Algorithm, Options, Traversal, AUTO_BRUTE_FORCE_WORK, AUTO_GRID_CELLS_PER_POINT};
-use crate::output::ghosts::{validate_ghosts, GhostSink};
+use crate::output::ghosts::{validate_ghosts, GhostRule};
 use crate::output::list::{Destination, NeighborList, PairBuffers, Wanted};
 use crate::output::parallel::{leaf_chunks, thread_count, Parallel, PARALLEL_POINTS};
 use crate::search::brute_force::search_all_pairs;
@@ -98,7 +98,6 @@ impl DirectSearch {
         } else {
             bin(false)?;
         }
-        self.binning.owned = if options.ghosts == 0 { u32::MAX } else { (points.len() - options.ghosts) as u32 };
         let cells = match options.algorithm {
             Algorithm::Auto => return Ok(auto_form(&self.binning, options.traversal)),
             Algorithm::BruteForce => return Ok(Form::BruteForce),
@@ -121,24 +120,24 @@ impl DirectSearch {
         out: &mut D,
     ) -> (ControlFlow<()>, usize) {
         let b = &self.binning;
-        let n = b.wrapped.len();
+        let rule = GhostRule::of(b.wrapped.len(), options);
         match form {
-            Form::BruteForce => (search_all_pairs(b, &mut GhostSink::new(n, options, out)), 0),
+            Form::BruteForce => (search_all_pairs(b, &mut rule.sink(out)), 0),
             Form::PerParticle(Cells::Octree) => {
                 self.tree_chains.reset(b.dims);
-                (search_per_particle(b, &mut self.tree_chains, &mut self.next, &mut GhostSink::new(n, options, out)), 0)
+                (search_per_particle(b, &mut self.tree_chains, &mut self.next, &mut rule.sink(out)), 0)
             }
             Form::PerParticle(Cells::Grid(cells)) => {
                 self.grid_chains.reset(b, cells);
-                (search_per_particle(b, &mut self.grid_chains, &mut self.next, &mut GhostSink::new(n, options, out)), 0)
+                (search_per_particle(b, &mut self.grid_chains, &mut self.next, &mut rule.sink(out)), 0)
             }
             Form::LeafPairs(Cells::Octree) => {
                 self.octree.build(b);
-                leaf_pairs(b, &self.octree, options, threads, &mut self.neighborhoods, &mut self.parallel, out)
+                leaf_pairs(b, &self.octree, rule, threads, &mut self.neighborhoods, &mut self.parallel, out)
             }
             Form::LeafPairs(Cells::Grid(cells)) => {
                 self.grid.build(b, cells);
-                leaf_pairs(b, &self.grid, options, threads, &mut self.neighborhoods, &mut self.parallel, out)
+                leaf_pairs(b, &self.grid, rule, threads, &mut self.neighborhoods, &mut self.parallel, out)
             }
         }
     }
@@ -167,7 +166,7 @@ impl DirectSearch {
 fn leaf_pairs<L: LeafSet, D: Destination>(
     binning: &Binning,
     set: &L,
-    options: &Options,
+    rule: GhostRule,
     threads: usize,
     neighborhoods: &mut Vec<Neighborhood>,
     parallel: &mut Parallel,
@@ -184,8 +183,7 @@ fn leaf_pairs<L: LeafSet, D: Destination>(
                 neighborhoods.resize_with(ranges.len(), Neighborhood::default);
             }
             let work = |range: &Range<usize>, neighborhood: &mut Neighborhood, buffer: &mut PairBuffers| {
-                let sink = &mut GhostSink::new(points, options, buffer);
-                let _ = search_leaves(binning, set, range.clone(), neighborhood, sink);
+                let _ = search_leaves(binning, set, rule.owned, range.clone(), neighborhood, &mut rule.sink(buffer));
             };
             parallel.run_chunks(threads, &ranges, &mut neighborhoods[..ranges.len()], buffers, work);
             let scratch = parallel.chunk_bytes()
@@ -194,8 +192,7 @@ fn leaf_pairs<L: LeafSet, D: Destination>(
             return (ControlFlow::Continue(()), scratch);
         }
     }
-    let sink = &mut GhostSink::new(points, options, out);
-    let flow = search_leaves(binning, set, 0..set.leaves(), &mut neighborhoods[0], sink);
+    let flow = search_leaves(binning, set, rule.owned, 0..set.leaves(), &mut neighborhoods[0], &mut rule.sink(out));
     (flow, vec_bytes(neighborhoods) + neighborhoods[0].bytes())
 }
 

@@ -25,6 +25,7 @@
 //! assert_eq!(list.len(), 2); // 0-1, and 0-2 through the periodic face
 //! ```
 #![deny(missing_docs)]
+#![deny(unsafe_code)]
 
 mod cells;
 mod direct_search;
@@ -48,7 +49,7 @@ pub use output::list::{NeighborList, Pair};
 
 /// The paper's adjacent-leaf tables (Table A.1), generated from the rule that defines them,
 /// its Algorithm 2 over them, and Samet's recursive method it is measured against
-/// (`examples/samet.rs`).
+/// (`tools/src/bin/samet.rs`).
 pub mod tables {
     pub use crate::cells::adjacency::{
         adjacent_leaf, block_direction, direction_block, samet_adjacent_leaf, MAX_DEPTH, POS, TABLE_LEN, UPPER,

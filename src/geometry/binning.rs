@@ -78,9 +78,6 @@ pub(crate) struct Binning {
     /// Leaf offsets within reach that are positive in lexicographic order: meeting each image
     /// pair (i, j, S) / (j, i, -S) from exactly one side.
     pub half_stencil: Vec<[i32; 3]>,
-    /// Points with an index below this are owned, the rest are ghosts (`Options::ghosts`);
-    /// `u32::MAX` without ghosts. Set by the search after `prepare`.
-    pub owned: u32,
 }
 
 impl Binning {

@@ -106,6 +106,9 @@ impl PairBuffers {
 }
 
 /// Appends one column of every chunk to `out`, the chunks copied in parallel into their place.
+/// Uninitialised spare capacity and a raw copy: initialising the column first would write
+/// every output byte twice.
+#[allow(unsafe_code)]
 fn concat_column<T: Copy + Send + Sync>(
     out: &mut Vec<T>,
     chunks: &[PairBuffers],

@@ -12,10 +12,11 @@ use crate::geometry::binning::{squared_limit, validate};
 use crate::geometry::simulation_box::{Basis, SimulationBox};
 use crate::memory::vec_bytes;
 use crate::options::Options;
-use crate::output::ghosts::{validate_ghosts, GhostSink};
+use crate::output::ghosts::{validate_ghosts, GhostRule};
 use crate::output::list::{NeighborList, PairBuffers, Wanted};
 use crate::output::parallel::{candidate_chunks, thread_count, Parallel, CANDIDATES_PER_CHUNK};
 use crate::search::{hit_mask, norm2, pair_vector, PairSink, BLOCK};
+use multiversion::multiversion;
 use std::ops::{ControlFlow, Range};
 
 /// The skin is shortened by this times the coordinate scale before the displacement check, so
@@ -178,7 +179,7 @@ impl Verlet {
         sink: &mut S,
     ) -> ControlFlow<()> {
         let built = self.built_for.as_ref().expect("filter after a build");
-        let mut sink = GhostSink::new(points.len(), options, sink);
+        let mut sink = GhostRule::of(points.len(), options).sink(sink);
         let limit = squared_limit(options.cutoff * options.cutoff, options.inclusive);
         let pairs = &self.candidates.pairs()[range.clone()];
         match self.candidates.shifts() {
@@ -191,7 +192,8 @@ impl Verlet {
 /// The filter over blocks of candidates: squared distances first, then a bit mask of the
 /// accepted ones (about a third of the candidates fail, too many for a branch to predict),
 /// whose set bits are handed to the sink. Without a periodic axis every shift is zero and none is
-/// stored.
+/// stored. Compiled per CPU target like the leaf loop, with the same bits from every build.
+#[multiversion(targets("x86_64+avx2"))]
 fn filter_blocks<const PERIODIC: bool, S: PairSink>(
     points: &[[f64; 3]],
     basis: &Basis,

@@ -6,6 +6,7 @@ use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::geometry::binning::Binning;
 use crate::memory::vec_bytes;
 use crate::search::{hit_mask, input_shift, norm2, pair_vector, PairSink, BLOCK};
+use multiversion::multiversion;
 use std::ops::{ControlFlow, Range};
 
 /// The points of a leaf and of its half-stencil neighbours gathered in one contiguous run:
@@ -59,6 +60,9 @@ impl Neighborhood {
     #[inline]
     fn extend(&mut self, sorted: &SortedPoints, run: Range<usize>, shift: [i32; 3], v: [f64; 3]) {
         let n = run.len();
+        if n == 0 {
+            return;
+        }
         if n <= 4 {
             // Sparse leaves hold a point or two: pushes beat three calls to memcpy.
             for s in run.clone() {
@@ -91,112 +95,42 @@ impl Neighborhood {
     }
 }
 
-/// Tests the leaves in `leaves` against themselves and their half-stencil neighbours. With
-/// ghosts, a ghost point is tested against owned candidates only (ghost-ghost pairs are never
-/// wanted): see `search_leaves_with_ghosts`.
+/// Tests the leaves in `leaves` against themselves and their half-stencil neighbours, handing
+/// every pair found to `sink`. Points with an index at or above `owned` are ghosts
+/// ([`owned_points`](crate::search::owned_points)): a ghost is tested against owned candidates
+/// only, since ghost-ghost pairs are never wanted. Without ghosts `owned` is above every index
+/// and the ghost ranges are empty.
 ///
-/// On x86-64 CPUs with AVX2 the same code is compiled a second time with 256-bit vectors and
-/// picked at run time. Rust never fuses or reorders floating-point operations, so both give
-/// the same bits.
-pub(crate) fn search_leaves<L: LeafSet + ?Sized, S: PairSink>(
+/// Points keep their input order within a leaf (the counting sort is stable), so each leaf
+/// holds its owned points first and its ghosts after. The candidates are gathered as [the
+/// leaf's own points][the neighbours' owned points, unshifted, then through periodic faces][the
+/// neighbours' ghosts]: an owned point is tested against every later candidate, a ghost only
+/// against the neighbours' owned points (the leaf's owned points met it already, as the
+/// earlier side). A leaf may be its own periodic image: then i = j is a pair too.
+///
+/// Compiled once per CPU target (AVX2, and the portable build) and picked at run time. Rust
+/// never fuses or reorders floating-point operations, so every build gives the same bits.
+#[multiversion(targets("x86_64+avx2"))]
+pub(crate) fn search_leaves<L: LeafSet, S: PairSink>(
     binning: &Binning,
     set: &L,
+    owned: u32,
     leaves: Range<usize>,
     neighborhood: &mut Neighborhood,
     sink: &mut S,
 ) -> ControlFlow<()> {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2.
-        return unsafe { search_leaves_avx2(binning, set, leaves, neighborhood, sink) };
-    }
-    search_leaves_any_cpu(binning, set, leaves, neighborhood, sink)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn search_leaves_avx2<L: LeafSet + ?Sized, S: PairSink>(
-    binning: &Binning,
-    set: &L,
-    leaves: Range<usize>,
-    neighborhood: &mut Neighborhood,
-    sink: &mut S,
-) -> ControlFlow<()> {
-    search_leaves_any_cpu(binning, set, leaves, neighborhood, sink)
-}
-
-#[inline(always)]
-fn search_leaves_any_cpu<L: LeafSet + ?Sized, S: PairSink>(
-    binning: &Binning,
-    set: &L,
-    leaves: Range<usize>,
-    neighborhood: &mut Neighborhood,
-    sink: &mut S,
-) -> ControlFlow<()> {
-    if binning.owned != u32::MAX {
-        return search_leaves_with_ghosts(binning, set, leaves, neighborhood, sink);
-    }
     let sorted = set.sorted();
     let basis = binning.basis();
     let limit = binning.squared_limit();
-    let mut scratch = Scratch { d2: [0.0; BLOCK] };
-    let mut neighbors = std::mem::take(&mut neighborhood.neighbors);
-    for a in leaves {
-        let ra = sorted.range(a);
-        if ra.is_empty() {
-            continue;
+    let ghosts = owned != u32::MAX;
+    // The end of a leaf's owned points (a binary search, only when there are ghosts).
+    let owned_end = |r: Range<usize>| {
+        if ghosts {
+            r.start + sorted.order[r].partition_point(|&i| i < owned)
+        } else {
+            r.end
         }
-        half_neighbors(set, binning, a, &mut neighbors);
-        // The leaf's own points first, then its neighbours' unshifted, then through periodic
-        // faces (a leaf may be its own periodic image: then i = j is a pair too).
-        neighborhood.clear();
-        neighborhood.extend(sorted, ra.clone(), [0; 3], [0.0; 3]);
-        for &(b, shift) in neighbors.iter().filter(|(_, s)| *s == [0; 3]) {
-            neighborhood.extend(sorted, sorted.range(b as usize), shift, [0.0; 3]);
-        }
-        for &(b, shift) in neighbors.iter().filter(|(_, s)| *s != [0; 3]) {
-            neighborhood.extend(sorted, sorted.range(b as usize), shift, basis.shift_vector(shift));
-        }
-        let (own, total) = (ra.len() as u64, neighborhood.len() as u64);
-        neighborhood.visits += 1 + neighbors.len() as u64;
-        neighborhood.tests += own * total - own * (own + 1) / 2;
-        for si in ra.clone() {
-            // Within the leaf only the later points: i < j.
-            let first = si - ra.start + 1;
-            point_against_candidates(sorted, si, neighborhood, first..neighborhood.len(), limit, &mut scratch, sink)?;
-        }
-    }
-    neighborhood.neighbors = neighbors;
-    ControlFlow::Continue(())
-}
-
-/// Leaf `a`'s half-stencil neighbours as (leaf, leaf-level shift), into `out`: both leaf
-/// loops gather candidates from them in more than one pass.
-#[inline(always)]
-fn half_neighbors<L: LeafSet + ?Sized>(set: &L, binning: &Binning, a: usize, out: &mut Vec<(u32, [i32; 3])>) {
-    out.clear();
-    let _ = set.for_each_half_neighbor(binning, a, |b, shift| {
-        out.push((b, shift));
-        ControlFlow::Continue(())
-    });
-}
-
-/// The leaf loop with ghosts. Points keep their input order within a leaf (the counting sort
-/// is stable), so each leaf holds its owned points first and its ghosts after. The candidates
-/// are gathered as [the leaf's own points][the neighbours' owned points][the neighbours'
-/// ghosts]: an owned point is tested against all later neighborhood, a ghost only against the
-/// neighbours' owned points (the leaf's owned points met it already, as the earlier side).
-#[inline(always)]
-fn search_leaves_with_ghosts<L: LeafSet + ?Sized, S: PairSink>(
-    binning: &Binning,
-    set: &L,
-    leaves: Range<usize>,
-    neighborhood: &mut Neighborhood,
-    sink: &mut S,
-) -> ControlFlow<()> {
-    let sorted = set.sorted();
-    let limit = binning.squared_limit();
-    let owned_end = |r: Range<usize>| r.start + sorted.order[r].partition_point(|&i| i < binning.owned);
+    };
     let mut scratch = Scratch { d2: [0.0; BLOCK] };
     let mut neighbors = std::mem::take(&mut neighborhood.neighbors);
     for a in leaves {
@@ -206,16 +140,20 @@ fn search_leaves_with_ghosts<L: LeafSet + ?Sized, S: PairSink>(
         }
         half_neighbors(set, binning, a, &mut neighbors);
         let a_owned = owned_end(ra.clone());
-        // Ghosts come with an open box: no neighbour is shifted.
         neighborhood.clear();
         neighborhood.extend(sorted, ra.clone(), [0; 3], [0.0; 3]);
-        for &(b, shift) in &neighbors {
+        for &(b, shift) in neighbors.iter().filter(|(_, s)| *s == [0; 3]) {
             let rb = sorted.range(b as usize);
             neighborhood.extend(sorted, rb.start..owned_end(rb), shift, [0.0; 3]);
         }
+        for &(b, shift) in neighbors.iter().filter(|(_, s)| *s != [0; 3]) {
+            let rb = sorted.range(b as usize);
+            neighborhood.extend(sorted, rb.start..owned_end(rb), shift, basis.shift_vector(shift));
+        }
         let owned_candidates = neighborhood.len();
-        if a_owned > ra.start {
-            // Only the leaf's owned points meet the neighbours' ghosts.
+        if ghosts && a_owned > ra.start {
+            // Only the leaf's owned points meet the neighbours' ghosts. Ghosts come with an
+            // open box: no neighbour is shifted.
             for &(b, shift) in &neighbors {
                 let rb = sorted.range(b as usize);
                 neighborhood.extend(sorted, owned_end(rb.clone())..rb.end, shift, [0.0; 3]);
@@ -224,6 +162,7 @@ fn search_leaves_with_ghosts<L: LeafSet + ?Sized, S: PairSink>(
         let total = neighborhood.len();
         neighborhood.visits += 1 + neighbors.len() as u64;
         for si in ra.clone() {
+            // Within the leaf only the later points: i < j.
             let first = si - ra.start + 1;
             let run = if si < a_owned { first..total } else { ra.len()..owned_candidates };
             neighborhood.tests += run.len() as u64;
@@ -232,6 +171,17 @@ fn search_leaves_with_ghosts<L: LeafSet + ?Sized, S: PairSink>(
     }
     neighborhood.neighbors = neighbors;
     ControlFlow::Continue(())
+}
+
+/// Leaf `a`'s half-stencil neighbours as (leaf, leaf-level shift), into `out`: the leaf loop
+/// gathers candidates from them in more than one pass.
+#[inline(always)]
+fn half_neighbors<L: LeafSet>(set: &L, binning: &Binning, a: usize, out: &mut Vec<(u32, [i32; 3])>) {
+    out.clear();
+    let _ = set.for_each_half_neighbor(binning, a, |b, shift| {
+        out.push((b, shift));
+        ControlFlow::Continue(())
+    });
 }
 
 /// Per-block buffer, reused across calls (zeroing it per point would cost more than the

@@ -8,6 +8,17 @@ pub(crate) mod per_particle;
 
 use std::ops::ControlFlow;
 
+/// The ghost boundary of `Options::ghosts`: points with an index below it are owned, the last
+/// `ghosts` are ghosts. Without ghosts it is `u32::MAX`, above every index. The leaf loop and
+/// the ghost rule of the output both take this one value.
+pub(crate) fn owned_points(points: usize, ghosts: usize) -> u32 {
+    if ghosts == 0 {
+        u32::MAX
+    } else {
+        (points - ghosts) as u32
+    }
+}
+
 /// Receives each pair found: original indices, shift of the input positions, r_ij, |r_ij|^2.
 pub(crate) trait PairSink {
     fn pair(&mut self, i: u32, j: u32, shift: [i32; 3], vector: [f64; 3], d2: f64) -> ControlFlow<()>;
