@@ -9,7 +9,10 @@ const POINTS: [[f64; 3]; 6] =
     [[0.5, 0.5, 0.5], [1.5, 0.5, 0.5], [9.7, 0.5, 0.5], [5.0, 5.0, 5.0], [5.0, 5.9, 5.0], [0.5, 9.9, 9.9]];
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("octocell-cli-test-{}", std::process::id()));
+    // One folder per test (the harness names each test's thread after it): tests run in
+    // parallel and write files of the same names.
+    let test = std::thread::current().name().unwrap_or("main").replace("::", "-");
+    let dir = std::env::temp_dir().join(format!("octocell-cli-test-{}-{test}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir.join(name)
 }
