@@ -8,16 +8,9 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use octocell::{Algorithm, NeighborSearch, Options, SimulationBox};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 use std::time::Duration;
-
-/// A deterministic generator of numbers in [0, 1).
-fn lcg(seed: u64) -> impl FnMut() -> f64 {
-    let mut s = seed;
-    move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 /// n points on a jittered fcc lattice filling a ball of the given density around `centre`.
 fn ball(n: usize, density: f64, centre: [f64; 3], seed: u64) -> Vec<[f64; 3]> {
@@ -36,7 +29,8 @@ fn ball(n: usize, density: f64, centre: [f64; 3], seed: u64) -> Vec<[f64; 3]> {
         }
     }
     sites.sort_by(|x, y| x.0.total_cmp(&y.0));
-    let mut r = lcg(seed);
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut r = move || rng.random::<f64>();
     sites[..n].iter().map(|(_, p)| [0, 1, 2].map(|c| centre[c] + p[c] + 0.1 * (r() - 0.5))).collect()
 }
 
@@ -48,7 +42,8 @@ struct System {
 }
 
 fn systems(n: usize) -> Vec<System> {
-    let mut r = lcg(n as u64);
+    let mut rng = StdRng::seed_from_u64(n as u64);
+    let mut r = move || rng.random::<f64>();
     let dense_side = (n as f64 / 0.8442).cbrt();
     let gas_side = (n as f64 / 0.01).cbrt();
     // Dam-break tank: a water column (density 1 in units of the spacing) in a corner of a tank

@@ -5,7 +5,7 @@
     python3 scripts/benchmarks.py --quick    # the small systems only (a smoke run)
 
 Every code runs in its own process on positions written once per system, so that its peak
-resident set growth is its own: octocell natively (examples/bench_native.rs: octree, grid, auto;
+resident set growth is its own: octocell natively (tools/src/bin/bench_native.rs: octree, grid, auto;
 1 and 2 threads) and through its C ABI from Python; the linkcell crate natively (same Rust
 harness); LAMMPS (serial `lmp`, `neighbor 0.0 bin`, `neigh_modify every 1 delay 0 check no`, its
 Neigh time per build); vesin, matscipy, matscipy-neighbours, scipy's cKDTree, freud and ASE from
@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-NATIVE = os.path.join(ROOT, "target", "release", "examples", "bench_native")
+NATIVE = os.path.join(ROOT, "target", "release", "bench_native")
 DENSITY = 0.8442
 PYTHON_CODES = ["octocell-python", "vesin", "matscipy", "matscipy-neighbours", "scipy", "freud", "ase"]
 
@@ -446,7 +446,7 @@ def main():
     if args.run:
         print(json.dumps(run_python_code(args.run[0], args.run[1], int(args.run[2]))))
         return
-    for build in (["--example", "bench_native", "-p", "octocell"], ["-p", "octocell-c"], ["-p", "octocell-sph"]):
+    for build in (["--bin", "bench_native", "-p", "octocell-tools"], ["-p", "octocell-c"], ["-p", "octocell-sph"]):
         subprocess.run(["cargo", "build", "--release", "--quiet", *build], cwd=ROOT, check=True)
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--disable-pip-version-check", os.path.join(ROOT, "python")],
                    check=True)

@@ -10,7 +10,7 @@
   literal per-particle form, search the frame's positions: maximum cell memory over the run and
   mean time per search.
 - Figures 13-15: the car through the waterfall, from docs/simulations/waterfall.csv.
-- Samet's recursive neighbour finding against Algorithm 2 (examples/samet.rs).
+- Samet's recursive neighbour finding against Algorithm 2 (tools/src/bin/samet.rs).
 - The memory model M_o = (8/7) M_g / alpha against measured cell memory.
 """
 import argparse
@@ -64,8 +64,8 @@ def summarise(frames):
 
 
 def samet():
-    cargo("build", "--release", "--quiet", "--example", "samet")
-    binary = os.path.join(ROOT, "target", "release", "examples", "samet")
+    cargo("build", "--release", "--quiet", "-p", "octocell-tools", "--bin", "samet")
+    binary = os.path.join(ROOT, "target", "release", "samet")
     return [subprocess.run([binary, str(d)], check=True, capture_output=True, text=True).stdout.strip()
             for d in (5, 6, 7)]
 
@@ -178,7 +178,7 @@ def write(table, waterfall, samet_lines, model):
               f"| cumulative time octree / grid, first frames -> end | 1.66 -> 1.18 | default {cumulative[1]:.2f} -> {cumulative[-1]:.2f}, literal {literal[1]:.2f} -> {literal[-1]:.2f} |",
               "", "![memory](simulations/waterfall_memory.png)", "![time ratio](simulations/waterfall_time_ratio.png)", ""]
     lines += ["## Algorithm 2 against Samet's recursive neighbour finding", "",
-              "`cargo run --release --example samet -- DEPTH`: every leaf of a ball of leaves in a cube of 2^DEPTH "
+              "`cargo run --release -p octocell-tools --bin samet -- DEPTH`: every leaf of a ball of leaves in a cube of 2^DEPTH "
               "leaves per side, 26 neighbours each, on the same pointer octree; both methods must find the same "
               "leaves (checked), fastest of 9 alternating rounds. The paper: Algorithm 2 is 1.9-2.0x faster.", ""]
     lines += [f"- {s}" for s in samet_lines] + [""]

@@ -3,7 +3,7 @@
 
     python3 scripts/profile.py
 
-Runs examples/profile_dense.rs (output storage measured by difference) and `perf record` on the
+Runs tools/src/bin/profile_dense.rs (output storage measured by difference) and `perf record` on the
 same search (bench_native, octree, one thread, 60 calls), then groups perf's samples by phase:
 binning (wrapping, leaf coordinates), building the octree and sorting the points by leaf,
 finding neighbour leaves (Algorithm 2 and the root lookups across periodic faces), gathering
@@ -27,16 +27,16 @@ PHASES = [
 
 
 def main():
-    subprocess.run(["cargo", "build", "--release", "--quiet", "--example", "profile_dense", "--example",
+    subprocess.run(["cargo", "build", "--release", "--quiet", "-p", "octocell-tools", "--bin", "profile_dense", "--bin",
                     "bench_native"], cwd=ROOT, check=True)
-    timing = subprocess.run([os.path.join(ROOT, "target/release/examples/profile_dense")], check=True,
+    timing = subprocess.run([os.path.join(ROOT, "target/release/profile_dense")], check=True,
                             capture_output=True, text=True).stdout.strip()
     sys.path.insert(0, os.path.join(ROOT, "scripts"))
     import benchmarks
     work = tempfile.mkdtemp(prefix="octocell-profile-")
     benchmarks.write_system(work, *benchmarks.dense(32768), 2.5)
     data = os.path.join(work, "perf.data")
-    subprocess.run(["perf", "record", "-q", "-o", data, os.path.join(ROOT, "target/release/examples/bench_native"),
+    subprocess.run(["perf", "record", "-q", "-o", data, os.path.join(ROOT, "target/release/bench_native"),
                     work, "octree", "1", "60"], check=True, capture_output=True)
     report = subprocess.run(["perf", "report", "-i", data, "--no-children", "--stdio", "--sort", "symbol"],
                             check=True, capture_output=True, text=True).stdout

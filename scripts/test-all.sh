@@ -2,7 +2,8 @@
 # Every test of the project, from a fresh machine: installs what is missing, then formatting,
 # lints, header drift, Rust tests (unit, property, hard cases, memory, doc), docs, C tests under
 # AddressSanitizer and valgrind, the Python front end, the reference comparison with ASE and
-# LAMMPS (writes docs/validation.md), and the command-line tool on the shipped default system.
+# LAMMPS (its report written to a temporary folder and compared with docs/validation.md), and
+# the command-line tool on the shipped default system. Nothing tracked is rewritten.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
@@ -18,6 +19,13 @@ generated=$(mktemp)
 cbindgen --quiet --config c_api/cbindgen.toml --crate octocell-c --output "$generated" c_api
 diff -u include/octocell.h "$generated"
 rm -f "$generated"
+
+
+step "the library and the C ABI at the declared minimum Rust version"
+msrv=$(sed -n 's/^rust-version = "\(.*\)"/\1/p' Cargo.toml)
+rustup toolchain list | grep -q "^$msrv" || rustup toolchain install "$msrv" --profile minimal
+CARGO_TARGET_DIR=target/msrv cargo "+$msrv" check --quiet -p octocell -p octocell-c
+echo "rustc $msrv: octocell and octocell-c build"
 
 step "clippy"
 cargo clippy --release --workspace --all-targets -- -D warnings
@@ -43,12 +51,17 @@ step "Python front end (pip install of python/, then pytest)"
 python3 -m pip install -q --disable-pip-version-check ./python
 python3 -m pytest -q tests/python python/octocell --doctest-modules -p no:cacheprovider
 
-step "reference comparison with ASE and LAMMPS (docs/validation.md)"
-start=$(date +%s)
-python3 tests/python/validation.py 2>/dev/null
-echo "reference comparison took $(( $(date +%s) - start )) s"
+step "reference comparison with ASE and LAMMPS (report against docs/validation.md)"
+reports=$(mktemp -d)
+python3 tests/python/validation.py "$reports/validation.md" 2>/dev/null
+if ! diff -u docs/validation.md "$reports/validation.md"; then
+    echo "docs/validation.md drifted from what the comparison now reports (diff above):"
+    echo "regenerate it with python3 tests/python/validation.py"
+    exit 1
+fi
 
-step "examples: a Lennard-Jones droplet on the Verlet list, an SPH free fall"
+step "examples: the Rust quickstart, a Lennard-Jones droplet on the Verlet list, an SPH free fall"
+cargo run --release --quiet --example quickstart
 cargo run --release --quiet --example md -- droplet --n 1000 --steps 200
 cargo run --release --quiet -p octocell-sph -- examples/sph/scenes/free_fall.toml --out "$(mktemp -d)" --no-plot
 

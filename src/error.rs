@@ -110,7 +110,8 @@ impl fmt::Display for Error {
             }
             Error::GhostsInPeriodicBox => write!(
                 f,
-                "ghosts need an open box: a domain-decomposed code supplies the periodic images                  as ghosts, so no axis may be periodic"
+                "ghosts need an open box: a domain-decomposed code supplies the periodic images \
+                 as ghosts, so no axis may be periodic"
             ),
             Error::NonFiniteBox { row } => {
                 write!(f, "periodic box row {row} has a non-finite entry")
@@ -146,3 +147,55 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One value of every variant: the match is exhaustive, so a new variant fails to compile
+    /// here until it is added.
+    fn every_variant() -> Vec<Error> {
+        let all = vec![
+            Error::NonFinitePosition { index: 3, axis: 1, value: f64::NAN },
+            Error::InvalidCutoff(-1.0),
+            Error::InvalidSkin(f64::INFINITY),
+            Error::InvalidLeafDivisions(7),
+            Error::TooManyGhosts { ghosts: 5, points: 2 },
+            Error::GhostsInPeriodicBox,
+            Error::NonFiniteBox { row: 2 },
+            Error::SingularBox { relative_volume: 1e-12 },
+            Error::TooManyPoints(1 << 33),
+            Error::ExtentTooLarge { axis: 0, leaves: 3e9 },
+            Error::FarOutsideBox { index: 4, images: 2e9 },
+            Error::GridTooLarge { cells: 1e9, limit: 1 << 28 },
+            Error::TooManyImages { images: 2e6 },
+        ];
+        for e in &all {
+            match e {
+                Error::NonFinitePosition { .. }
+                | Error::InvalidCutoff(_)
+                | Error::InvalidSkin(_)
+                | Error::InvalidLeafDivisions(_)
+                | Error::TooManyGhosts { .. }
+                | Error::GhostsInPeriodicBox
+                | Error::NonFiniteBox { .. }
+                | Error::SingularBox { .. }
+                | Error::TooManyPoints(_)
+                | Error::ExtentTooLarge { .. }
+                | Error::FarOutsideBox { .. }
+                | Error::GridTooLarge { .. }
+                | Error::TooManyImages { .. } => {}
+            }
+        }
+        all
+    }
+
+    #[test]
+    fn every_message_is_one_clean_sentence() {
+        for e in every_variant() {
+            let text = e.to_string();
+            assert!(!text.contains("  "), "a run of spaces in {e:?}: {text:?}");
+            assert!(!text.contains('\n') && !text.is_empty() && !text.ends_with('.'), "{e:?}: {text:?}");
+        }
+    }
+}

@@ -7,6 +7,8 @@ mod common;
 use common::*;
 use octocell::{neighbor_list, Algorithm, NeighborSearch, Options, SimulationBox, Traversal};
 use proptest::prelude::*;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 
 #[derive(Debug, Clone)]
 struct System {
@@ -48,7 +50,8 @@ fn system() -> impl Strategy<Value = System> {
                     *r = [c * x - s * y, s * c * x + c * c * y - s * z, s * s * x + s * c * y + c * z];
                 }
             }
-            let mut rng = lcg(seed | 1);
+            let mut rng = StdRng::seed_from_u64(seed | 1);
+            let mut rng = move || rng.random::<f64>();
             let mut points = Vec::with_capacity(n);
             let centre = [rng(), rng(), rng()];
             for _ in 0..n {

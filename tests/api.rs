@@ -5,12 +5,15 @@ mod common;
 
 use common::*;
 use octocell::{neighbor_list, Algorithm, Error, NeighborSearch, Options, SimulationBox, Traversal};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 use std::ops::ControlFlow;
 
 const ALL: [(Algorithm, Traversal); 6] = ALL_FORMS;
 
 fn random_points(n: usize, side: f64, seed: u64) -> Vec<[f64; 3]> {
-    let mut r = lcg(seed);
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut r = move || rng.random::<f64>();
     (0..n).map(|_| [side * r(), side * r(), side * r()]).collect()
 }
 
@@ -169,7 +172,8 @@ fn one_and_two_threads_give_the_same_list() {
 /// for every form, in open, periodic and triclinic boxes, with fewer distance tests.
 #[test]
 fn leaf_divisions_give_the_same_pairs_with_fewer_tests() {
-    let mut rand = common::lcg(21);
+    let mut rng = StdRng::seed_from_u64(21);
+    let mut rand = move || rng.random::<f64>();
     let boxes = [
         SimulationBox::open(),
         SimulationBox::cubic(6.0),

@@ -3,8 +3,10 @@
 
 mod common;
 
-use common::{canonical, lcg, naive_pairs, Key, ALL_FORMS};
+use common::{canonical, naive_pairs, Key, ALL_FORMS};
 use octocell::{Error, NeighborSearch, Options, SimulationBox};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 
 /// The ghost rule written out again from its documentation: no ghost-ghost pair, owned-ghost
 /// pairs as (owned, ghost), with newton only those whose vector owned -> ghost is
@@ -38,7 +40,8 @@ fn oracle(points: &[[f64; 3]], ghosts: usize, newton: bool, cutoff: f64) -> Vec<
 /// Every form, newton off and on, half and full, with and without a skin, along a trajectory.
 #[test]
 fn ghost_pairs_match_the_oracle_for_every_form() {
-    let mut rand = lcg(11);
+    let mut rng = StdRng::seed_from_u64(11);
+    let mut rand = move || rng.random::<f64>();
     let n = 300;
     let cutoff = 1.2;
     for &(algorithm, traversal) in &ALL_FORMS {
@@ -173,7 +176,8 @@ fn domains_with_ghost_layers_give_the_serial_list_once_with_newton() {
         volume / norm(cross(rows[0], rows[1])),
     ];
     let margin = heights.map(|h| (cutoff + max_skin) / h * 1.001);
-    let mut rand = lcg(5);
+    let mut rng = StdRng::seed_from_u64(5);
+    let mut rand = move || rng.random::<f64>();
     let n = 700;
     let fractional: Vec<[f64; 3]> = (0..n).map(|_| [0; 3].map(|_| rand())).collect();
     let to_cartesian = |s: &[f64; 3]| [0, 1, 2].map(|c| (0..3).map(|k| s[k] * rows[k][c]).sum::<f64>());
@@ -257,7 +261,8 @@ fn bad_ghost_input_is_refused_and_keeps_the_list() {
 /// pairs too, with and without a skin.
 #[test]
 fn ghosts_on_two_threads_match_the_oracle() {
-    let mut rand = lcg(17);
+    let mut rng = StdRng::seed_from_u64(17);
+    let mut rand = move || rng.random::<f64>();
     let n = 20_000;
     let points: Vec<[f64; 3]> = (0..n).map(|_| [0; 3].map(|_| 40.0 * rand())).collect();
     for (newton, skin) in [(false, 0.0), (true, 0.4)] {

@@ -7,6 +7,8 @@ mod common;
 
 use common::*;
 use octocell::{neighbor_list, Algorithm, Error, NeighborList, Options, SimulationBox, Traversal};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 
 const ALL: [(Algorithm, Traversal); 6] = ALL_FORMS;
 
@@ -96,7 +98,8 @@ fn points_on_leaf_boundaries_and_box_faces() {
 
 #[test]
 fn coordinates_near_1e8_and_all_negative() {
-    let mut r = lcg(3);
+    let mut rng = StdRng::seed_from_u64(3);
+    let mut r = move || rng.random::<f64>();
     let far: Vec<[f64; 3]> = (0..300).map(|_| [1e8 + 20.0 * r(), 1e8 + 20.0 * r(), -1e8 + 20.0 * r()]).collect();
     assert!(agrees(&far, &SimulationBox::open(), 2.5, false) > 100);
     // A periodic box far from the points: wrapping removes ten million periods.
@@ -108,7 +111,8 @@ fn coordinates_near_1e8_and_all_negative() {
 
 #[test]
 fn a_small_cluster_in_a_periodic_box_of_side_1e7() {
-    let mut r = lcg(4);
+    let mut rng = StdRng::seed_from_u64(4);
+    let mut r = move || rng.random::<f64>();
     let l = 1e7;
     // The cluster straddles the periodic corner.
     let points: Vec<[f64; 3]> =
@@ -130,7 +134,8 @@ fn a_small_cluster_in_a_periodic_box_of_side_1e7() {
 #[test]
 fn cutoff_several_times_a_skewed_triclinic_cell() {
     let simbox = SimulationBox::new([[1.0, 0.0, 0.0], [0.9, 1.0, 0.0], [-0.6, 0.7, 1.1]], [true; 3]);
-    let mut r = lcg(5);
+    let mut rng = StdRng::seed_from_u64(5);
+    let mut r = move || rng.random::<f64>();
     let points: Vec<[f64; 3]> = (0..5).map(|_| [r(), r(), r()]).collect();
     let n = agrees(&points, &simbox, 3.5, false);
     assert!(n > 500, "{n} images");
@@ -143,7 +148,8 @@ fn every_periodicity_in_a_rotated_triclinic_cell() {
     let base = [[6.0, 0.0, 0.0], [1.5, 5.0, 0.0], [-1.0, 2.0, 5.5]];
     let rows = base
         .map(|v| [c * v[0] - s * v[1], s * c * v[0] + c * c * v[1] - s * v[2], s * s * v[0] + s * c * v[1] + c * v[2]]);
-    let mut r = lcg(6);
+    let mut rng = StdRng::seed_from_u64(6);
+    let mut r = move || rng.random::<f64>();
     let points: Vec<[f64; 3]> = (0..120)
         .map(|_| {
             let f = [1.4 * r() - 0.2, 1.4 * r() - 0.2, 1.4 * r() - 0.2];
@@ -173,7 +179,8 @@ fn coincident_points_give_the_zero_distance_pair() {
 
 #[test]
 fn near_singular_cells_give_an_error_or_the_exact_answer() {
-    let mut r = lcg(7);
+    let mut rng = StdRng::seed_from_u64(7);
+    let mut r = move || rng.random::<f64>();
     let points: Vec<[f64; 3]> = (0..40).map(|_| [4.0 * r(), 4.0 * r(), 4.0 * r()]).collect();
     for eps in [1e-13, 1e-11, 1e-9, 1e-6, 1e-3, 1e-2] {
         // The third row nearly in the plane of the first two: every face distance is tiny, so
@@ -200,7 +207,8 @@ fn near_singular_cells_give_an_error_or_the_exact_answer() {
 
 #[test]
 fn permuting_the_points_permutes_the_pairs() {
-    let mut r = lcg(8);
+    let mut rng = StdRng::seed_from_u64(8);
+    let mut r = move || rng.random::<f64>();
     let points: Vec<[f64; 3]> = (0..500).map(|_| [9.0 * r(), 9.0 * r(), 9.0 * r()]).collect();
     let simbox = SimulationBox::new([[9.0, 0.0, 0.0], [2.0, 9.0, 0.0], [0.0, -3.0, 9.0]], [true, true, false]);
     let mut perm: Vec<usize> = (0..points.len()).collect();
@@ -224,7 +232,8 @@ fn permuting_the_points_permutes_the_pairs() {
 
 #[test]
 fn translating_a_point_by_cell_vectors_changes_only_its_shifts() {
-    let mut r = lcg(9);
+    let mut rng = StdRng::seed_from_u64(9);
+    let mut r = move || rng.random::<f64>();
     let rows = [[7.0, 0.0, 0.0], [1.0, 6.0, 0.0], [-1.5, 0.5, 8.0]];
     let simbox = SimulationBox::new(rows, [true; 3]);
     let points: Vec<[f64; 3]> = (0..300).map(|_| [7.0 * r(), 6.0 * r(), 8.0 * r()]).collect();

@@ -3,8 +3,10 @@
 
 mod common;
 
-use common::{lcg, ALL_FORMS};
+use common::ALL_FORMS;
 use octocell::{Algorithm, NeighborSearch, Options, SimulationBox, Traversal};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
@@ -45,7 +47,8 @@ unsafe impl GlobalAlloc for Counting {
 static ALLOCATOR: Counting = Counting;
 
 fn droplet(n: usize, seed: u64) -> Vec<[f64; 3]> {
-    let mut next = lcg(seed);
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut next = move || rng.random::<f64>();
     let mut out = Vec::with_capacity(n);
     while out.len() < n {
         let p = [next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 2.0 - 1.0];
@@ -119,13 +122,14 @@ fn a_repeated_search_allocates_nothing() {
         let options =
             Options { algorithm, traversal, n_threads: 1, full: true, return_vectors: true, ..Options::new(2.5) };
         let mut search = NeighborSearch::new();
-        search.compute(&points, &simbox, &options).unwrap();
-        let calls = CALLS_HERE.with(Cell::get);
         let moved: Vec<[f64; 3]> = points.iter().map(|p| [p[0] + 0.01, p[1], p[2] - 0.01]).collect();
-        search.compute(&moved, &simbox, &options).unwrap();
+        // Once through both configurations: the buffers reach the larger of their sizes.
         search.compute(&points, &simbox, &options).unwrap();
-        // One allocation: `moved` itself.
+        search.compute(&moved, &simbox, &options).unwrap();
+        let calls = CALLS_HERE.with(Cell::get);
+        search.compute(&points, &simbox, &options).unwrap();
+        search.compute(&moved, &simbox, &options).unwrap();
         let allocations = CALLS_HERE.with(Cell::get) - calls;
-        assert_eq!(allocations, 1, "{algorithm:?} {traversal:?}: allocations in steady state");
+        assert_eq!(allocations, 0, "{algorithm:?} {traversal:?}: allocations in steady state");
     }
 }

@@ -3,8 +3,10 @@
 
 mod common;
 
-use common::{canonical, check_columns, keys, lcg, naive_pairs, Key, ALL_FORMS};
+use common::{canonical, check_columns, keys, naive_pairs, Key, ALL_FORMS};
 use octocell::{Error, NeighborSearch, Options, SimulationBox};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 use std::ops::ControlFlow;
 
 fn triclinic(side: f64, periodic: [bool; 3]) -> SimulationBox {
@@ -14,7 +16,8 @@ fn triclinic(side: f64, periodic: [bool; 3]) -> SimulationBox {
 /// Points moving in straight lines (never wrapped back), checked at every step.
 #[test]
 fn ballistic_trajectories_match_brute_force_at_every_step() {
-    let mut rand = lcg(7);
+    let mut rng = StdRng::seed_from_u64(7);
+    let mut rand = move || rng.random::<f64>();
     let periodicities = [[true; 3], [true, false, true], [false; 3]];
     for (p, &periodic) in periodicities.iter().enumerate() {
         let simbox = triclinic(6.0, periodic);
@@ -74,7 +77,8 @@ fn lennard_jones_trajectory_matches_brute_force_at_every_step() {
     let (cells, a) = (4, 1.7);
     let side = cells as f64 * a;
     let simbox = SimulationBox::cubic(side);
-    let mut rand = lcg(11);
+    let mut rng = StdRng::seed_from_u64(11);
+    let mut rand = move || rng.random::<f64>();
     let mut x = Vec::new();
     for i in 0..cells {
         for j in 0..cells {
@@ -130,7 +134,8 @@ fn lennard_jones_trajectory_matches_brute_force_at_every_step() {
 
 #[test]
 fn a_changed_box_or_a_wrapped_point_forces_a_build() {
-    let mut rand = lcg(3);
+    let mut rng = StdRng::seed_from_u64(3);
+    let mut rand = move || rng.random::<f64>();
     let points: Vec<[f64; 3]> = (0..200).map(|_| [0; 3].map(|_| 5.0 * rand())).collect();
     let options = Options { skin: 0.5, ..Options::new(1.0) };
     let mut search = NeighborSearch::new();

@@ -13,6 +13,8 @@
 //! counts against a fresh search every step).
 
 use octocell::{NeighborSearch, Options, SimulationBox};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 use std::ops::ControlFlow;
 use std::time::Instant;
 
@@ -78,15 +80,6 @@ fn parse_args() -> Result<Args, String> {
     Ok(a)
 }
 
-/// A deterministic generator of numbers in [0, 1).
-fn lcg(seed: u64) -> impl FnMut() -> f64 {
-    let mut s = seed;
-    move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// fcc sites of lattice constant `a` in a cube of `cells` cells.
 fn fcc(cells: usize, a: f64) -> Vec<[f64; 3]> {
     let mut x = Vec::new();
@@ -108,7 +101,8 @@ fn system(name: &str, n: usize) -> (Vec<[f64; 3]>, SimulationBox, f64) {
         // Density 0.01 at T = 1.5: an fcc lattice of that density, every site jittered.
         let cells = ((n as f64 / 4.0).cbrt().ceil()) as usize;
         let a = (4.0 / 0.01f64).cbrt();
-        let mut rand = lcg(3);
+        let mut rng = StdRng::seed_from_u64(3);
+        let mut rand = move || rng.random::<f64>();
         let x = fcc(cells, a).into_iter().take(n).map(|p| p.map(|c| c + 0.3 * a * (rand() - 0.5))).collect();
         (x, SimulationBox::cubic(cells as f64 * a), 1.5)
     } else {
@@ -127,7 +121,8 @@ fn system(name: &str, n: usize) -> (Vec<[f64; 3]>, SimulationBox, f64) {
 }
 
 fn thermal_velocities(n: usize, temperature: f64) -> Vec<[f64; 3]> {
-    let mut rand = lcg(17);
+    let mut rng = StdRng::seed_from_u64(17);
+    let mut rand = move || rng.random::<f64>();
     let mut gauss = move || {
         let (u, v) = (rand().max(1e-300), rand());
         (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()

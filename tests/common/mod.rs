@@ -13,15 +13,6 @@ pub const ALL_FORMS: [(Algorithm, Traversal); 6] = [
     (Algorithm::BruteForce, Traversal::LeafPairs),
 ];
 
-/// A tiny deterministic generator of numbers in [0, 1): reproducible and cheap.
-pub fn lcg(seed: u64) -> impl FnMut() -> f64 {
-    let mut s = seed;
-    move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// A pair as (i, j, S) oriented canonically: the smaller of (i, j, S) and (j, i, -S).
 pub type Key = (u32, u32, [i32; 3]);
 

@@ -1,6 +1,8 @@
 //! Initial particles of a scene on the lattice of the spacing.
 
 use crate::scene::{FluidShape, Scene, WallShape};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 
 /// The particles a scene starts with: fluid first, then walls.
 #[derive(Debug, Clone, Default)]
@@ -72,7 +74,8 @@ pub fn build(scene: &Scene, dx: f64) -> Particles {
                 }
             }
             FluidShape::Gas { min, max, fraction, speed, seed } => {
-                let mut rand = lcg(*seed);
+                let mut rng = StdRng::seed_from_u64(*seed);
+                let mut rand = move || rng.random::<f64>();
                 let volume: f64 = (0..3).map(|k| max[k] - min[k]).product();
                 let count = (fraction * volume / dx.powi(3)).round() as usize;
                 for _ in 0..count {
@@ -180,13 +183,4 @@ fn scene_extent(scene: &Scene) -> f64 {
         WallShape::Container { min, max, .. } | WallShape::Solid { min, max, .. } => (*min, *max),
     });
     boxes.chain(walls).map(|(lo, hi)| (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max)).fold(1e-3, f64::max)
-}
-
-/// A small deterministic generator of numbers in [0, 1).
-pub fn lcg(seed: u64) -> impl FnMut() -> f64 {
-    let mut s = seed.wrapping_mul(2862933555777941757).wrapping_add(3037000493);
-    move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    }
 }

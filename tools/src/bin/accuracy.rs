@@ -2,26 +2,21 @@
 //! leaves of r_e / 2. Prints one CSV table per study (read by scripts/accuracy.py).
 //!
 //! ```text
-//! cargo run --release --example accuracy
+//! `cargo run --release -p octocell-tools --bin accuracy`
 //! ```
 
 use octocell::{neighbor_list, Algorithm, NeighborSearch, Options, SimulationBox};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 use std::collections::HashSet;
 use std::time::Instant;
-
-fn lcg(seed: u64) -> impl FnMut() -> f64 {
-    let mut s = seed;
-    move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 /// A Lennard-Jones liquid: an fcc lattice at density 0.8442 in a periodic cube, every site
 /// jittered by up to 0.2 sigma.
 fn dense_liquid(cells: usize) -> (Vec<[f64; 3]>, SimulationBox) {
     let a = (4.0 / 0.8442f64).cbrt();
-    let mut rand = lcg(5);
+    let mut rng = StdRng::seed_from_u64(5);
+    let mut rand = move || rng.random::<f64>();
     let mut x = Vec::new();
     for i in 0..cells {
         for j in 0..cells {
@@ -39,7 +34,8 @@ fn dense_liquid(cells: usize) -> (Vec<[f64; 3]>, SimulationBox) {
 /// A ball of liquid-density points (0.8) centred at `centre` in vacuum.
 fn droplet(n: usize, centre: f64) -> Vec<[f64; 3]> {
     let radius = (3.0 * n as f64 / (4.0 * std::f64::consts::PI * 0.8)).cbrt();
-    let mut rand = lcg(9);
+    let mut rng = StdRng::seed_from_u64(9);
+    let mut rand = move || rng.random::<f64>();
     let mut x = Vec::with_capacity(n);
     while x.len() < n {
         let p = [0; 3].map(|_| (2.0 * rand() - 1.0) * radius);

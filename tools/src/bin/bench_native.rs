@@ -2,7 +2,7 @@
 //! line. Codes: octocell's `octree`, `grid`, `auto` (natively, as a Rust caller would) and the
 //! `linkcell` crate's `pairs_within` (the fastest dense peer; periodic boxes only).
 //!
-//! cargo run --release --example bench_native -- SYSTEM_DIR CODE THREADS REPEATS
+//! `cargo run --release -p octocell-tools --bin bench_native -- SYSTEM_DIR CODE THREADS REPEATS`
 //!
 //! SYSTEM_DIR holds `positions.f64` (n x 3 little-endian doubles) and `system.txt` (`cutoff c`,
 //! `periodic a b c` as 0/1, `box` and the 9 entries, rows first). Every call is a half list with

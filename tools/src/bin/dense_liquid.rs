@@ -2,19 +2,18 @@
 //! lattice, density 0.8442, cutoff 2.5, periodic cube, half list with shifts) with the octree
 //! and the grid, 1 and 2 threads, taking turns for 15 rounds: the fastest and the median.
 //!
-//! cargo run --release --example dense_liquid [ROUNDS]
+//! `cargo run --release -p octocell-tools --bin dense_liquid [ROUNDS]`
 use octocell::{Algorithm, NeighborSearch, Options, SimulationBox};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 use std::time::Instant;
 
 fn main() {
     let cells = 20usize; // fcc: 4 * 20^3 = 32,000 sites
     let a = (4.0f64 / 0.8442).cbrt();
     let side = cells as f64 * a;
-    let mut s = 1u64;
-    let mut r = move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut rng = StdRng::seed_from_u64(1);
+    let mut r = move || rng.random::<f64>() - 0.5;
     let mut points = Vec::new();
     for x in 0..cells {
         for y in 0..cells {

@@ -4,19 +4,18 @@
 //! visitor that stores nothing; plus the distance tests and the fraction of candidates
 //! accepted. Fastest of 25 rounds taken in turn. `scripts/profile.py` adds perf's breakdown.
 //!
-//! cargo run --release --example profile_dense
+//! `cargo run --release -p octocell-tools --bin profile_dense`
 use octocell::{Algorithm, NeighborSearch, Options, SimulationBox};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 use std::ops::ControlFlow;
 use std::time::Instant;
 
 fn main() {
     let m = 32;
     let a = (1.0f64 / 0.8442).cbrt();
-    let mut s = 1u64;
-    let mut r = move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut rng = StdRng::seed_from_u64(1);
+    let mut r = move || rng.random::<f64>() - 0.5;
     let mut points = Vec::new();
     for x in 0..m {
         for y in 0..m {

@@ -3,7 +3,7 @@
 //! of 2^depth leaves per side, its 26 neighbours each. The two methods take turns for several
 //! rounds; the fastest round of each is reported (the paper: Algorithm 2 is 1.9-2.0x faster).
 //!
-//! cargo run --release --example samet [DEPTH]
+//! `cargo run --release -p octocell-tools --bin samet [DEPTH]`
 use octocell::tables::{adjacent_leaf, block_direction, samet_adjacent_leaf, MAX_DEPTH};
 use std::hint::black_box;
 use std::time::Instant;
