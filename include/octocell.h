@@ -110,11 +110,27 @@ typedef enum octocell_status {
    * More ghosts than points, or ghosts with a periodic axis.
    */
   OCTOCELL_INVALID_GHOSTS = 14,
+  /**
+   * The list would hold more than `options.max_pairs` pairs. The list is left empty
+   * (length 0, still valid to reuse or free).
+   */
+  OCTOCELL_TOO_MANY_PAIRS = 15,
+  /**
+   * The memory for the list could not be allocated. The list is left empty (length 0,
+   * still valid to reuse or free); the next call may succeed.
+   */
+  OCTOCELL_OUT_OF_MEMORY = 16,
+  /**
+   * A periodic box row is so long that its length overflows a double.
+   */
+  OCTOCELL_BOX_OVERFLOW = 17,
 } octocell_status;
 
 /**
  * Options of a search. Always start from `octocell_options_default(cutoff)`: fields may be
- * added at the end in later versions.
+ * added at the end in later versions. The `bool` fields are read as bytes: any non-zero byte
+ * is true (Fortran's `.TRUE.`, 0xFF, too); an enumeration field outside its values is
+ * OCTOCELL_INVALID_OPTION.
  */
 typedef struct octocell_options {
   /**
@@ -146,7 +162,8 @@ typedef struct octocell_options {
    */
   bool return_vectors;
   /**
-   * 0 = all cores (default), 1 = the calling thread only.
+   * 0 = all cores (default), 1 = the calling thread only; more than 4 threads per core are
+   * clamped to 4 per core, and fewer than 16,384 points always run on the calling thread.
    */
   uint32_t n_threads;
   /**
@@ -184,6 +201,12 @@ typedef struct octocell_options {
    * processes holds each pair once (coincident owned and ghost points are kept by neither).
    */
   bool newton;
+  /**
+   * Most pairs the list may hold (a full list counts both orientations), default 0: no
+   * bound but memory. A search that would return more fails with
+   * OCTOCELL_TOO_MANY_PAIRS before allocating past it (LAMMPS's `neigh_modify one/page`).
+   */
+  size_t max_pairs;
 } octocell_options;
 
 /**
@@ -264,7 +287,10 @@ struct octocell_options octocell_options_default(double cutoff);
  *
  * Returns OCTOCELL_OK, or a status naming the failure with the message in
  * `octocell_last_error()`. On failure nothing is written to `list`: a list from an earlier call
- * stays valid. The library owns the arrays of `list`; the caller must not free them.
+ * stays valid; except OCTOCELL_TOO_MANY_PAIRS and OCTOCELL_OUT_OF_MEMORY, found while the list
+ * is being filled, which leave `list` empty (length 0, arrays valid). The library owns the
+ * arrays of `list`; the caller must not free them. Calls on different lists may run at the
+ * same time on different threads; calls on one list may not.
  */
 enum octocell_status octocell_neighbors(const double *points,
                                         size_t n_points,
@@ -309,9 +335,10 @@ void octocell_neighbor_list_free(struct octocell_neighbor_list *list);
 const char *octocell_last_error(void);
 
 /**
- * The name of a status ("OCTOCELL_OK", ...), a static string; "unknown status" otherwise.
+ * The name of a status ("OCTOCELL_OK", ...), a static string; "unknown status" for any value
+ * that is not an `octocell_status`. Takes the status as an integer, so any value is safe.
  */
-const char *octocell_status_name(enum octocell_status status);
+const char *octocell_status_name(uint32_t status);
 
 /**
  * The library version, a static string such as "0.1.0".

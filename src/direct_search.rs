@@ -61,7 +61,8 @@ pub(crate) struct DirectSearch {
 }
 
 impl DirectSearch {
-    /// A direct search at `options.cutoff` into `list`. On error `list` is untouched.
+    /// A direct search at `options.cutoff` into `list`. On an input error `list` is untouched;
+    /// when the list runs out of memory or past `max_pairs`, it is left empty.
     pub fn search_into(
         &mut self,
         points: &[[f64; 3]],
@@ -73,7 +74,12 @@ impl DirectSearch {
         // Nothing can fail from here on: the list is overwritten.
         self.neighborhoods.iter_mut().for_each(Neighborhood::reset_counts);
         list.buffers.reset(Wanted::of(options));
-        let (_, scratch_bytes) = self.run(form, options, thread_count(options), &mut list.buffers);
+        let threads = thread_count(options, points.len());
+        let (_, scratch_bytes) = self.run(form, options, threads, &mut list.buffers);
+        if let Some(failure) = list.buffers.failure.take() {
+            list.buffers.clear();
+            return Err(failure);
+        }
         let (cell_bytes, structure_bytes) = self.structure_bytes(form);
         list.cell_bytes = cell_bytes;
         list.search_bytes = self.binning.bytes() + structure_bytes + scratch_bytes;
@@ -86,7 +92,7 @@ impl DirectSearch {
     /// Validates and bins the input, and resolves AUTO.
     pub fn prepare(&mut self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) -> Result<Form, Error> {
         validate_ghosts(points.len(), simbox, options)?;
-        let threads = thread_count(options);
+        let threads = thread_count(options, points.len());
         let binning = &mut self.binning;
         let mut bin = |parallel| {
             binning.prepare(points, simbox, options.cutoff, options.inclusive, options.leaf_divisions, parallel)

@@ -24,8 +24,20 @@ pub enum Error {
     },
     /// The cutoff is NaN, infinite, zero or negative.
     InvalidCutoff(f64),
+    /// The cutoff is finite and positive but its square is not a normal double (below about
+    /// 1.5e-154 it underflows, above about 1.3e154 it overflows), so the squared-distance test
+    /// could not be exact.
+    CutoffOutOfRange(f64),
     /// The Verlet skin is NaN, infinite or negative.
     InvalidSkin(f64),
+    /// cutoff + skin, the reach of the Verlet candidates, overflows or has a square that is not
+    /// a normal double.
+    SkinOutOfRange {
+        /// `Options::cutoff`.
+        cutoff: f64,
+        /// `Options::skin`.
+        skin: f64,
+    },
     /// `leaf_divisions` is not between 1 and 4.
     InvalidLeafDivisions(u32),
     /// More ghosts than points.
@@ -42,6 +54,13 @@ pub enum Error {
         /// Row of the box (cell vector).
         row: usize,
     },
+    /// A periodic box row is so long that its length overflows a double.
+    BoxOverflow {
+        /// Row of the box (cell vector).
+        row: usize,
+        /// Its largest entry, in absolute value.
+        largest: f64,
+    },
     /// The periodic rows of the box are (nearly) linearly dependent.
     SingularBox {
         /// The volume of the periodic rows divided by the product of their lengths (1 for
@@ -56,6 +75,8 @@ pub enum Error {
         axis: usize,
         /// Leaves needed along that axis.
         leaves: f64,
+        /// The smallest cutoff whose leaves would fit.
+        min_cutoff: f64,
     },
     /// A point lies so many periods away from the box that its image count overflows.
     FarOutsideBox {
@@ -77,6 +98,18 @@ pub enum Error {
         /// Images that would be visited per leaf.
         images: f64,
     },
+    /// The list would hold more than `Options::max_pairs` pairs.
+    TooManyPairs {
+        /// `Options::max_pairs`.
+        limit: usize,
+    },
+    /// The memory for the list could not be allocated.
+    OutOfMemory {
+        /// Pairs the list was growing to.
+        pairs: usize,
+        /// Bytes they would need.
+        bytes: usize,
+    },
 }
 
 /// Largest relative volume of the periodic rows that counts as singular: the volume spanned
@@ -90,6 +123,20 @@ pub enum Error {
 /// ```
 pub const SINGULAR_BOX_TOLERANCE: f64 = 1e-10;
 
+/// Smallest cutoff: its square is the smallest normal double (about 1.5e-154).
+///
+/// ```
+/// assert!((octocell::MIN_CUTOFF * octocell::MIN_CUTOFF).is_normal());
+/// ```
+pub const MIN_CUTOFF: f64 = 1.4916681462400413e-154;
+/// Largest cutoff: its square is at most the largest double over 4 (about 6.7e153), so that
+/// the sum of three squares of a pair's components within it cannot overflow either.
+///
+/// ```
+/// assert!((4.0 * octocell::MAX_CUTOFF * octocell::MAX_CUTOFF).is_finite());
+/// ```
+pub const MAX_CUTOFF: f64 = 6.703903964971298e153;
+
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -99,6 +146,18 @@ impl fmt::Display for Error {
             Error::InvalidCutoff(c) => {
                 write!(f, "cutoff must be finite and positive, got {c}")
             }
+            Error::CutoffOutOfRange(c) => write!(
+                f,
+                "cutoff {c:e} is outside [{:e}, {:e}]: its square is not a normal double, so \
+                 distances could not be compared exactly (rescale the coordinates)",
+                MIN_CUTOFF, MAX_CUTOFF
+            ),
+            Error::SkinOutOfRange { cutoff, skin } => write!(
+                f,
+                "cutoff {cutoff:e} + Verlet skin {skin:e} is outside [{:e}, {:e}]: the candidates' \
+                 squared reach would not be a normal double",
+                MIN_CUTOFF, MAX_CUTOFF
+            ),
             Error::InvalidSkin(s) => {
                 write!(f, "Verlet skin must be finite and at least 0, got {s}")
             }
@@ -116,6 +175,11 @@ impl fmt::Display for Error {
             Error::NonFiniteBox { row } => {
                 write!(f, "periodic box row {row} has a non-finite entry")
             }
+            Error::BoxOverflow { row, largest } => write!(
+                f,
+                "periodic box row {row} (largest entry {largest:e}) is so long that its length \
+                 overflows a double: rescale the coordinates"
+            ),
             Error::SingularBox { relative_volume } => write!(
                 f,
                 "periodic box rows are singular: relative volume {relative_volume:e} is below \
@@ -124,10 +188,11 @@ impl fmt::Display for Error {
             Error::TooManyPoints(n) => {
                 write!(f, "{n} points is more than the {} that 32-bit pair indices address", u32::MAX)
             }
-            Error::ExtentTooLarge { axis, leaves } => write!(
+            Error::ExtentTooLarge { axis, leaves, min_cutoff } => write!(
                 f,
-                "points span {leaves:e} leaves along axis {axis}, more than 2^31: \
-                 raise the cutoff or split the system"
+                "points span {leaves:e} leaves along axis {axis}, more than the 2^31 per axis that \
+                 the octree addresses (its depth is at most 31): raise the cutoff to at least \
+                 {min_cutoff:e}, or split the system"
             ),
             Error::FarOutsideBox { index, images } => {
                 write!(f, "point {index} lies {images:e} periods outside the periodic box")
@@ -141,6 +206,16 @@ impl fmt::Display for Error {
                 f,
                 "the cutoff is so much larger than the periodic box that {images:e} images \
                  would be visited per leaf"
+            ),
+            Error::TooManyPairs { limit } => write!(
+                f,
+                "the list would hold more than max_pairs = {limit} pairs: raise max_pairs or lower \
+                 the cutoff (the list is left empty)"
+            ),
+            Error::OutOfMemory { pairs, bytes } => write!(
+                f,
+                "out of memory: {pairs} pairs would need {bytes} bytes (the list is left empty); \
+                 set max_pairs to refuse such systems before they allocate"
             ),
         }
     }
@@ -158,33 +233,43 @@ mod tests {
         let all = vec![
             Error::NonFinitePosition { index: 3, axis: 1, value: f64::NAN },
             Error::InvalidCutoff(-1.0),
+            Error::CutoffOutOfRange(1e-300),
             Error::InvalidSkin(f64::INFINITY),
+            Error::SkinOutOfRange { cutoff: 1e300, skin: 1e300 },
             Error::InvalidLeafDivisions(7),
             Error::TooManyGhosts { ghosts: 5, points: 2 },
             Error::GhostsInPeriodicBox,
             Error::NonFiniteBox { row: 2 },
+            Error::BoxOverflow { row: 1, largest: 1e307 },
             Error::SingularBox { relative_volume: 1e-12 },
             Error::TooManyPoints(1 << 33),
-            Error::ExtentTooLarge { axis: 0, leaves: 3e9 },
+            Error::ExtentTooLarge { axis: 0, leaves: 3e9, min_cutoff: 3.5 },
             Error::FarOutsideBox { index: 4, images: 2e9 },
             Error::GridTooLarge { cells: 1e9, limit: 1 << 28 },
             Error::TooManyImages { images: 2e6 },
+            Error::TooManyPairs { limit: 1000 },
+            Error::OutOfMemory { pairs: 1 << 30, bytes: 8 << 30 },
         ];
         for e in &all {
             match e {
                 Error::NonFinitePosition { .. }
                 | Error::InvalidCutoff(_)
+                | Error::CutoffOutOfRange(_)
                 | Error::InvalidSkin(_)
+                | Error::SkinOutOfRange { .. }
                 | Error::InvalidLeafDivisions(_)
                 | Error::TooManyGhosts { .. }
                 | Error::GhostsInPeriodicBox
                 | Error::NonFiniteBox { .. }
+                | Error::BoxOverflow { .. }
                 | Error::SingularBox { .. }
                 | Error::TooManyPoints(_)
                 | Error::ExtentTooLarge { .. }
                 | Error::FarOutsideBox { .. }
                 | Error::GridTooLarge { .. }
-                | Error::TooManyImages { .. } => {}
+                | Error::TooManyImages { .. }
+                | Error::TooManyPairs { .. }
+                | Error::OutOfMemory { .. } => {}
             }
         }
         all

@@ -71,7 +71,7 @@ mod output;
 mod search;
 
 pub use cells::grid::GRID_CELL_LIMIT;
-pub use error::{Error, SINGULAR_BOX_TOLERANCE};
+pub use error::{Error, MAX_CUTOFF, MIN_CUTOFF, SINGULAR_BOX_TOLERANCE};
 pub use geometry::simulation_box::SimulationBox;
 pub use neighbor_search::NeighborSearch;
 pub use options::{Algorithm, Options, Traversal};

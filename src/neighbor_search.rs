@@ -95,7 +95,7 @@ impl NeighborSearch {
         let rebuilt =
             self.verlet.update(points, simbox, options, |o, list| direct.search_into(points, simbox, o, list))?;
         self.builds += rebuilt as u64;
-        self.verlet.filter_into_list(points, options, rebuilt, &mut self.direct.parallel, &mut self.list);
+        self.verlet.filter_into_list(points, options, rebuilt, &mut self.direct.parallel, &mut self.list)?;
         Ok(&self.list)
     }
 

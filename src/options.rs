@@ -82,7 +82,9 @@ pub struct Options {
     pub return_distances: bool,
     /// Return r_ij = x_j - x_i + S . box (default false).
     pub return_vectors: bool,
-    /// Threads: 0 = all cores (rayon's global pool), 1 = the calling thread only.
+    /// Threads: 0 = all cores (rayon's global pool), 1 = the calling thread only. More than
+    /// 4 per available core are clamped to 4 per core; fewer than 16,384 points always run on
+    /// the calling thread (no pool is started for them).
     pub n_threads: usize,
     /// How the octree and the grid walk their cells.
     pub traversal: Traversal,
@@ -109,6 +111,12 @@ pub struct Options {
     /// point by [`ghost_is_above`](crate::ghost_is_above), so that the union over processes
     /// holds each pair once (`newton on`). No effect without ghosts.
     pub newton: bool,
+    /// Most pairs the list may hold (a full list counts both orientations), like LAMMPS's
+    /// `neigh_modify one/page` bound: a search that would return more stops with
+    /// [`Error::TooManyPairs`](crate::Error::TooManyPairs) before allocating past it. Default
+    /// None: no bound but memory; running out of it is
+    /// [`Error::OutOfMemory`](crate::Error::OutOfMemory), never an abort.
+    pub max_pairs: Option<usize>,
 }
 
 impl Options {
@@ -134,6 +142,7 @@ impl Options {
             leaf_divisions: 1,
             ghosts: 0,
             newton: false,
+            max_pairs: None,
         }
     }
 }

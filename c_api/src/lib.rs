@@ -2,14 +2,23 @@
 //!
 //! Every entry point runs inside a panic boundary, checks its pointers, and writes its outputs
 //! only on success: on failure the caller's list keeps what an earlier call put there.
+//!
+//! Nothing a caller passes is trusted to be a valid Rust value: `bool` fields and the
+//! `periodic` array are read as bytes (any non-zero byte is true, as C and Fortran's `.TRUE.`
+//! = 0xFF expect), enumerations and the status of `octocell_status_name` as integers, and no
+//! Rust reference is formed to the caller's options: each field is read through a raw pointer.
 #![allow(non_camel_case_types)]
 #![allow(clippy::missing_safety_doc)] // the safety contract of each function is in its doc comment
+#![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 
 use octocell_core::{Algorithm, Error, NeighborSearch, Options, SimulationBox, Traversal};
-use std::cell::RefCell;
-use std::ffi::{c_char, c_void, CString};
+use std::borrow::Cow;
+use std::cell::{Cell, RefCell};
+use std::ffi::{c_char, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Once;
 
 /// Result of every fallible call. `OCTOCELL_OK` is 0; each failure kind has its own code and
 /// `octocell_last_error()` gives the message of the last failure on the calling thread.
@@ -46,6 +55,14 @@ pub enum octocell_status {
     OCTOCELL_INVALID_SKIN = 13,
     /// More ghosts than points, or ghosts with a periodic axis.
     OCTOCELL_INVALID_GHOSTS = 14,
+    /// The list would hold more than `options.max_pairs` pairs. The list is left empty
+    /// (length 0, still valid to reuse or free).
+    OCTOCELL_TOO_MANY_PAIRS = 15,
+    /// The memory for the list could not be allocated. The list is left empty (length 0,
+    /// still valid to reuse or free); the next call may succeed.
+    OCTOCELL_OUT_OF_MEMORY = 16,
+    /// A periodic box row is so long that its length overflows a double.
+    OCTOCELL_BOX_OVERFLOW = 17,
 }
 
 /// Which search runs. All return the same pairs.
@@ -74,7 +91,9 @@ pub enum octocell_traversal {
 }
 
 /// Options of a search. Always start from `octocell_options_default(cutoff)`: fields may be
-/// added at the end in later versions.
+/// added at the end in later versions. The `bool` fields are read as bytes: any non-zero byte
+/// is true (Fortran's `.TRUE.`, 0xFF, too); an enumeration field outside its values is
+/// OCTOCELL_INVALID_OPTION.
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
 pub struct octocell_options {
@@ -92,7 +111,8 @@ pub struct octocell_options {
     pub return_distances: bool,
     /// Default false.
     pub return_vectors: bool,
-    /// 0 = all cores (default), 1 = the calling thread only.
+    /// 0 = all cores (default), 1 = the calling thread only; more than 4 threads per core are
+    /// clamped to 4 per core, and fewer than 16,384 points always run on the calling thread.
     pub n_threads: u32,
     /// Default OCTOCELL_LEAF_PAIRS.
     pub traversal: octocell_traversal,
@@ -119,6 +139,10 @@ pub struct octocell_options {
     /// and r_y > 0, or r_z = r_y = 0 and r_x > 0. The other process sees -r, so the union over
     /// processes holds each pair once (coincident owned and ghost points are kept by neither).
     pub newton: bool,
+    /// Most pairs the list may hold (a full list counts both orientations), default 0: no
+    /// bound but memory. A search that would return more fails with
+    /// OCTOCELL_TOO_MANY_PAIRS before allocating past it (LAMMPS's `neigh_modify one/page`).
+    pub max_pairs: usize,
 }
 
 /// A neighbour list. Zero-initialise before first use (`octocell_neighbor_list list = {0};`),
@@ -161,23 +185,64 @@ fn status_of(error: &Error) -> octocell_status {
     use octocell_status::*;
     match error {
         Error::NonFinitePosition { .. } => OCTOCELL_NON_FINITE_POSITION,
-        Error::InvalidCutoff(_) => OCTOCELL_INVALID_CUTOFF,
-        Error::InvalidSkin(_) => OCTOCELL_INVALID_SKIN,
+        Error::InvalidCutoff(_) | Error::CutoffOutOfRange(_) => OCTOCELL_INVALID_CUTOFF,
+        Error::InvalidSkin(_) | Error::SkinOutOfRange { .. } => OCTOCELL_INVALID_SKIN,
         Error::InvalidLeafDivisions(_) => OCTOCELL_INVALID_OPTION,
         Error::TooManyGhosts { .. } | Error::GhostsInPeriodicBox => OCTOCELL_INVALID_GHOSTS,
         Error::NonFiniteBox { .. } => OCTOCELL_NON_FINITE_BOX,
+        Error::BoxOverflow { .. } => OCTOCELL_BOX_OVERFLOW,
         Error::SingularBox { .. } => OCTOCELL_SINGULAR_BOX,
         Error::TooManyPoints(_) => OCTOCELL_TOO_MANY_POINTS,
         Error::ExtentTooLarge { .. } => OCTOCELL_EXTENT_TOO_LARGE,
         Error::FarOutsideBox { .. } => OCTOCELL_FAR_OUTSIDE_BOX,
         Error::GridTooLarge { .. } => OCTOCELL_GRID_TOO_LARGE,
         Error::TooManyImages { .. } => OCTOCELL_TOO_MANY_IMAGES,
+        Error::TooManyPairs { .. } => OCTOCELL_TOO_MANY_PAIRS,
+        Error::OutOfMemory { .. } => OCTOCELL_OUT_OF_MEMORY,
     }
 }
 
-/// Runs `body` inside the panic boundary; a panic becomes OCTOCELL_INTERNAL_ERROR.
+thread_local! {
+    /// Calls of this thread inside the panic boundary.
+    static INSIDE: Cell<u32> = const { Cell::new(0) };
+    /// Where the last panic inside the boundary on this thread happened.
+    static PANIC_AT: RefCell<String> = const { RefCell::new(String::new()) };
+}
+/// Calls inside the panic boundary on every thread: while there are any, a panic on a rayon
+/// worker is taken to be one of ours.
+static ACTIVE: AtomicUsize = AtomicUsize::new(0);
+static QUIET_HOOK: Once = Once::new();
+
+/// Installs, once, a panic hook that keeps panics inside the boundary off the caller's stderr
+/// (they are reported through `octocell_last_error`) and hands every other panic to the hook
+/// that was there before.
+fn install_quiet_hook() {
+    QUIET_HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            let here = INSIDE.with(Cell::get) > 0;
+            let worker = ACTIVE.load(Ordering::Relaxed) > 0 && rayon::current_thread_index().is_some();
+            if here || worker {
+                let at = info.location().map(|l| format!(" at {}:{}", l.file(), l.line())).unwrap_or_default();
+                PANIC_AT.with(|p| *p.borrow_mut() = at);
+            } else {
+                previous(info);
+            }
+        }));
+    });
+}
+
+/// Runs `body` inside the panic boundary; a panic becomes OCTOCELL_INTERNAL_ERROR, silently,
+/// with its message in `octocell_last_error`.
 fn guarded(body: impl FnOnce() -> octocell_status) -> octocell_status {
-    match catch_unwind(AssertUnwindSafe(body)) {
+    install_quiet_hook();
+    INSIDE.with(|c| c.set(c.get() + 1));
+    ACTIVE.fetch_add(1, Ordering::Relaxed);
+    PANIC_AT.with(|p| p.borrow_mut().clear());
+    let outcome = catch_unwind(AssertUnwindSafe(body));
+    ACTIVE.fetch_sub(1, Ordering::Relaxed);
+    INSIDE.with(|c| c.set(c.get() - 1));
+    match outcome {
         Ok(status) => status,
         Err(panic) => {
             let what = panic
@@ -185,7 +250,8 @@ fn guarded(body: impl FnOnce() -> octocell_status) -> octocell_status {
                 .map(|s| s.to_string())
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_default();
-            fail(octocell_status::OCTOCELL_INTERNAL_ERROR, format!("internal error (please report): {what}"))
+            let at = PANIC_AT.with(|p| std::mem::take(&mut *p.borrow_mut()));
+            fail(octocell_status::OCTOCELL_INTERNAL_ERROR, format!("internal error (please report): {what}{at}"))
         }
     }
 }
@@ -209,23 +275,36 @@ pub extern "C" fn octocell_options_default(cutoff: f64) -> octocell_options {
         leaf_divisions: 1,
         ghosts: 0,
         newton: false,
+        max_pairs: 0,
     }
 }
 
-/// Reads an enum field as its integer so that a value outside the enumeration is reported
-/// instead of being undefined behaviour.
-unsafe fn raw_enum<T>(field: *const T) -> u32 {
-    ptr::read_unaligned(field as *const u32)
+/// Reads field `$field` of the caller's `*const octocell_options` as a `$ty`, through a raw
+/// pointer: no reference to the struct is formed, so a field holding bytes that are no valid
+/// Rust `bool` or enum is read as the integer it is.
+macro_rules! field {
+    ($options:expr, $field:ident as $ty:ty) => {
+        // SAFETY: `$options` is non-null and points to an `octocell_options` (the caller's
+        // contract); `$ty` has the size of the field and every bit pattern is a valid `$ty`.
+        unsafe { ptr::addr_of!((*$options).$field).cast::<$ty>().read_unaligned() }
+    };
 }
 
-/// Checks and converts the C arguments. Returns borrowed points and the Rust box and options.
+/// The points, box and options of a call, in Rust.
+type Converted<'a> = (Cow<'a, [[f64; 3]]>, SimulationBox, Options);
+
+/// Checks and converts the C arguments. Returns the points (borrowed, or copied when they are
+/// not aligned to a double) and the Rust box and options.
+///
+/// # Safety
+/// Each pointer is NULL or valid for the reads `octocell_neighbors` documents.
 unsafe fn convert<'a>(
     points: *const f64,
     n_points: usize,
     box_rows: *const f64,
     periodic: *const bool,
     options: *const octocell_options,
-) -> Result<(&'a [[f64; 3]], SimulationBox, Options), octocell_status> {
+) -> Result<Converted<'a>, octocell_status> {
     use octocell_status::*;
     if options.is_null() {
         return Err(fail(OCTOCELL_NULL_POINTER, "options is NULL".into()));
@@ -236,7 +315,13 @@ unsafe fn convert<'a>(
     if n_points > isize::MAX as usize / 24 {
         return Err(fail(OCTOCELL_TOO_MANY_POINTS, format!("n_points {n_points} is larger than memory can hold")));
     }
-    let periodic = if periodic.is_null() { [false; 3] } else { [*periodic, *periodic.add(1), *periodic.add(2)] };
+    let periodic = if periodic.is_null() {
+        [false; 3]
+    } else {
+        // SAFETY: a non-null `periodic` points to 3 bytes (the caller's contract), read as
+        // bytes: any non-zero value is true.
+        [0, 1, 2].map(|k| unsafe { periodic.cast::<u8>().add(k).read() } != 0)
+    };
     let mut rows = [[0.0; 3]; 3];
     if periodic.iter().any(|&p| p) {
         if box_rows.is_null() {
@@ -244,12 +329,13 @@ unsafe fn convert<'a>(
         }
         for (k, row) in rows.iter_mut().enumerate() {
             for (c, v) in row.iter_mut().enumerate() {
-                *v = *box_rows.add(3 * k + c);
+                // SAFETY: a non-null `box` points to 9 doubles (the caller's contract).
+                *v = unsafe { box_rows.add(3 * k + c).read_unaligned() };
             }
         }
     }
-    let o = &*options;
-    let algorithm = match raw_enum(&o.algorithm) {
+    let flag = |byte: u8| byte != 0;
+    let algorithm = match field!(options, algorithm as u32) {
         0 => Algorithm::Auto,
         1 => Algorithm::Octree,
         2 => Algorithm::Grid,
@@ -261,7 +347,7 @@ unsafe fn convert<'a>(
             ))
         }
     };
-    let traversal = match raw_enum(&o.traversal) {
+    let traversal = match field!(options, traversal as u32) {
         0 => Traversal::LeafPairs,
         1 => Traversal::PerParticle,
         other => {
@@ -271,23 +357,38 @@ unsafe fn convert<'a>(
             ))
         }
     };
+    let max_pairs = field!(options, max_pairs as usize);
     let options = Options {
-        cutoff: o.cutoff,
-        full: o.full,
-        inclusive: o.inclusive,
+        cutoff: field!(options, cutoff as f64),
+        full: flag(field!(options, full as u8)),
+        inclusive: flag(field!(options, inclusive as u8)),
         algorithm,
-        return_shifts: o.return_shifts,
-        return_distances: o.return_distances,
-        return_vectors: o.return_vectors,
-        n_threads: o.n_threads as usize,
+        return_shifts: flag(field!(options, return_shifts as u8)),
+        return_distances: flag(field!(options, return_distances as u8)),
+        return_vectors: flag(field!(options, return_vectors as u8)),
+        n_threads: field!(options, n_threads as u32) as usize,
         traversal,
-        skin: o.skin,
-        leaf_divisions: o.leaf_divisions,
-        ghosts: o.ghosts,
-        newton: o.newton,
+        skin: field!(options, skin as f64),
+        leaf_divisions: field!(options, leaf_divisions as u32),
+        ghosts: field!(options, ghosts as usize),
+        newton: flag(field!(options, newton as u8)),
+        max_pairs: (max_pairs != 0).then_some(max_pairs),
     };
-    let points: &[[f64; 3]] =
-        if n_points == 0 { &[] } else { std::slice::from_raw_parts(points as *const [f64; 3], n_points) };
+    let points: Cow<'a, [[f64; 3]]> = if n_points == 0 {
+        Cow::Borrowed(&[])
+    } else if points.align_offset(std::mem::align_of::<f64>()) != 0 {
+        // Misaligned doubles (a packed buffer): copied, since no slice of them can be formed.
+        let read = |i: usize| {
+            // SAFETY: `points` is non-null and points to 3 * n_points doubles (the caller's
+            // contract); i < 3 * n_points.
+            unsafe { points.add(i).read_unaligned() }
+        };
+        Cow::Owned((0..n_points).map(|i| [read(3 * i), read(3 * i + 1), read(3 * i + 2)]).collect())
+    } else {
+        // SAFETY: `points` is non-null, aligned, and points to 3 * n_points doubles that
+        // the caller does not write during the call (its contract); n_points * 24 fits isize.
+        Cow::Borrowed(unsafe { std::slice::from_raw_parts(points.cast::<[f64; 3]>(), n_points) })
+    };
     Ok((points, SimulationBox::new(rows, periodic), options))
 }
 
@@ -303,7 +404,10 @@ unsafe fn convert<'a>(
 ///
 /// Returns OCTOCELL_OK, or a status naming the failure with the message in
 /// `octocell_last_error()`. On failure nothing is written to `list`: a list from an earlier call
-/// stays valid. The library owns the arrays of `list`; the caller must not free them.
+/// stays valid; except OCTOCELL_TOO_MANY_PAIRS and OCTOCELL_OUT_OF_MEMORY, found while the list
+/// is being filled, which leave `list` empty (length 0, arrays valid). The library owns the
+/// arrays of `list`; the caller must not free them. Calls on different lists may run at the
+/// same time on different threads; calls on one list may not.
 #[no_mangle]
 pub unsafe extern "C" fn octocell_neighbors(
     points: *const f64,
@@ -317,19 +421,24 @@ pub unsafe extern "C" fn octocell_neighbors(
         if list.is_null() {
             return fail(octocell_status::OCTOCELL_NULL_POINTER, "list is NULL".into());
         }
-        let (points, simbox, options) = match convert(points, n_points, r#box, periodic, options) {
+        // SAFETY: the pointers follow the contract documented above.
+        let (points, simbox, options) = match unsafe { convert(points, n_points, r#box, periodic, options) } {
             Ok(v) => v,
             Err(status) => return status,
         };
-        let list = &mut *list;
+        // SAFETY: `list` is non-null and points to a list the caller zeroed or passed back
+        // unchanged, used by no other thread during the call; its fields are integers and
+        // raw pointers, valid whatever their bits.
+        let list = unsafe { &mut *list };
         // A first call creates the state, kept only if the call succeeds.
         let mut fresh: Option<Box<NeighborSearch>> = None;
         let search: &mut NeighborSearch = if list.opaque.is_null() {
             fresh.insert(Box::new(NeighborSearch::new()))
         } else {
-            &mut *(list.opaque as *mut NeighborSearch)
+            // SAFETY: a non-null `opaque` is the state this library boxed on an earlier call.
+            unsafe { &mut *(list.opaque as *mut NeighborSearch) }
         };
-        match search.compute(points, &simbox, &options) {
+        match search.compute(&points, &simbox, &options) {
             Ok(result) => {
                 list.length = result.len();
                 list.pairs = result.pairs().as_ptr() as *const u32;
@@ -343,7 +452,18 @@ pub unsafe extern "C" fn octocell_neighbors(
                 }
                 octocell_status::OCTOCELL_OK
             }
-            Err(error) => fail(status_of(&error), error.to_string()),
+            Err(error) => {
+                if matches!(error, Error::TooManyPairs { .. } | Error::OutOfMemory { .. }) {
+                    // The library's buffers were being filled: point the caller at them, empty.
+                    let emptied = search.list();
+                    list.length = 0;
+                    list.pairs = emptied.pairs().as_ptr() as *const u32;
+                    list.shifts = emptied.shifts().map_or(ptr::null(), |s| s.as_ptr() as *const i32);
+                    list.distances = emptied.distances().map_or(ptr::null(), |d| d.as_ptr());
+                    list.vectors = emptied.vectors().map_or(ptr::null(), |v| v.as_ptr() as *const f64);
+                }
+                fail(status_of(&error), error.to_string())
+            }
         }
     })
 }
@@ -353,10 +473,16 @@ pub unsafe extern "C" fn octocell_neighbors(
 /// 0 for NULL or a zeroed list.
 #[no_mangle]
 pub unsafe extern "C" fn octocell_rebuild_count(list: *const octocell_neighbor_list) -> u64 {
-    if list.is_null() || (*list).opaque.is_null() {
+    if list.is_null() {
         return 0;
     }
-    (*((*list).opaque as *const NeighborSearch)).builds()
+    // SAFETY: a non-null `list` points to a list the caller zeroed or got from this library.
+    let opaque = unsafe { (*list).opaque };
+    if opaque.is_null() {
+        return 0;
+    }
+    // SAFETY: a non-null `opaque` is the state this library boxed.
+    unsafe { (*(opaque as *const NeighborSearch)).builds() }
 }
 
 /// Called by `octocell_visit_pairs` for each pair: r_ij = x_j - x_i + shift . box is `vector`
@@ -393,13 +519,16 @@ pub unsafe extern "C" fn octocell_visit_pairs(
         let Some(callback) = callback else {
             return fail(octocell_status::OCTOCELL_NULL_POINTER, "callback is NULL".into());
         };
-        let (points, simbox, options) = match convert(points, n_points, r#box, periodic, options) {
+        // SAFETY: the pointers follow the contract of `octocell_neighbors`.
+        let (points, simbox, options) = match unsafe { convert(points, n_points, r#box, periodic, options) } {
             Ok(v) => v,
             Err(status) => return status,
         };
         let options = Options { skin: 0.0, ..options };
-        let result = NeighborSearch::new().for_each_pair(points, &simbox, &options, |p| {
-            let stop = callback(user_data, p.i, p.j, p.shift.as_ptr(), p.vector.as_ptr(), p.distance2);
+        let result = NeighborSearch::new().for_each_pair(&points, &simbox, &options, |p| {
+            // SAFETY: the caller's callback, called as its type documents; `shift` and
+            // `vector` point to 3 values each that live through the call.
+            let stop = unsafe { callback(user_data, p.i, p.j, p.shift.as_ptr(), p.vector.as_ptr(), p.distance2) };
             if stop == 0 {
                 std::ops::ControlFlow::Continue(())
             } else {
@@ -421,9 +550,13 @@ pub unsafe extern "C" fn octocell_neighbor_list_free(list: *mut octocell_neighbo
         if list.is_null() {
             return octocell_status::OCTOCELL_OK;
         }
-        let list = &mut *list;
+        // SAFETY: a non-null `list` points to a list the caller zeroed or got from this
+        // library, used by no other thread during the call.
+        let list = unsafe { &mut *list };
         if !list.opaque.is_null() {
-            drop(Box::from_raw(list.opaque as *mut NeighborSearch));
+            // SAFETY: a non-null `opaque` is the state this library boxed; it is zeroed below,
+            // so it is dropped once.
+            drop(unsafe { Box::from_raw(list.opaque as *mut NeighborSearch) });
         }
         *list = octocell_neighbor_list {
             length: 0,
@@ -446,32 +579,101 @@ pub extern "C" fn octocell_last_error() -> *const c_char {
     LAST_ERROR.with(|e| e.borrow().as_ptr())
 }
 
-/// The name of a status ("OCTOCELL_OK", ...), a static string; "unknown status" otherwise.
+/// Status names, indexed by status value.
+const STATUS_NAMES: [&CStr; 18] = [
+    c"OCTOCELL_OK",
+    c"OCTOCELL_NULL_POINTER",
+    c"OCTOCELL_INVALID_CUTOFF",
+    c"OCTOCELL_NON_FINITE_POSITION",
+    c"OCTOCELL_NON_FINITE_BOX",
+    c"OCTOCELL_SINGULAR_BOX",
+    c"OCTOCELL_TOO_MANY_POINTS",
+    c"OCTOCELL_EXTENT_TOO_LARGE",
+    c"OCTOCELL_FAR_OUTSIDE_BOX",
+    c"OCTOCELL_GRID_TOO_LARGE",
+    c"OCTOCELL_TOO_MANY_IMAGES",
+    c"OCTOCELL_INVALID_OPTION",
+    c"OCTOCELL_INTERNAL_ERROR",
+    c"OCTOCELL_INVALID_SKIN",
+    c"OCTOCELL_INVALID_GHOSTS",
+    c"OCTOCELL_TOO_MANY_PAIRS",
+    c"OCTOCELL_OUT_OF_MEMORY",
+    c"OCTOCELL_BOX_OVERFLOW",
+];
+
+/// The name of a status ("OCTOCELL_OK", ...), a static string; "unknown status" for any value
+/// that is not an `octocell_status`. Takes the status as an integer, so any value is safe.
 #[no_mangle]
-pub extern "C" fn octocell_status_name(status: octocell_status) -> *const c_char {
-    use octocell_status::*;
-    let name: &'static [u8] = match status {
-        OCTOCELL_OK => b"OCTOCELL_OK\0",
-        OCTOCELL_NULL_POINTER => b"OCTOCELL_NULL_POINTER\0",
-        OCTOCELL_INVALID_CUTOFF => b"OCTOCELL_INVALID_CUTOFF\0",
-        OCTOCELL_NON_FINITE_POSITION => b"OCTOCELL_NON_FINITE_POSITION\0",
-        OCTOCELL_NON_FINITE_BOX => b"OCTOCELL_NON_FINITE_BOX\0",
-        OCTOCELL_SINGULAR_BOX => b"OCTOCELL_SINGULAR_BOX\0",
-        OCTOCELL_TOO_MANY_POINTS => b"OCTOCELL_TOO_MANY_POINTS\0",
-        OCTOCELL_EXTENT_TOO_LARGE => b"OCTOCELL_EXTENT_TOO_LARGE\0",
-        OCTOCELL_FAR_OUTSIDE_BOX => b"OCTOCELL_FAR_OUTSIDE_BOX\0",
-        OCTOCELL_GRID_TOO_LARGE => b"OCTOCELL_GRID_TOO_LARGE\0",
-        OCTOCELL_TOO_MANY_IMAGES => b"OCTOCELL_TOO_MANY_IMAGES\0",
-        OCTOCELL_INVALID_OPTION => b"OCTOCELL_INVALID_OPTION\0",
-        OCTOCELL_INTERNAL_ERROR => b"OCTOCELL_INTERNAL_ERROR\0",
-        OCTOCELL_INVALID_SKIN => b"OCTOCELL_INVALID_SKIN\0",
-        OCTOCELL_INVALID_GHOSTS => b"OCTOCELL_INVALID_GHOSTS\0",
-    };
-    name.as_ptr() as *const c_char
+pub extern "C" fn octocell_status_name(status: u32) -> *const c_char {
+    STATUS_NAMES.get(status as usize).copied().unwrap_or(c"unknown status").as_ptr()
 }
 
 /// The library version, a static string such as "0.1.0".
 #[no_mangle]
 pub extern "C" fn octocell_version() -> *const c_char {
     concat!(env!("CARGO_PKG_VERSION"), "\0").as_ptr() as *const c_char
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every status has its name at its value.
+    #[test]
+    fn status_names_follow_the_values() {
+        use octocell_status::*;
+        let all = [
+            OCTOCELL_OK,
+            OCTOCELL_NULL_POINTER,
+            OCTOCELL_INVALID_CUTOFF,
+            OCTOCELL_NON_FINITE_POSITION,
+            OCTOCELL_NON_FINITE_BOX,
+            OCTOCELL_SINGULAR_BOX,
+            OCTOCELL_TOO_MANY_POINTS,
+            OCTOCELL_EXTENT_TOO_LARGE,
+            OCTOCELL_FAR_OUTSIDE_BOX,
+            OCTOCELL_GRID_TOO_LARGE,
+            OCTOCELL_TOO_MANY_IMAGES,
+            OCTOCELL_INVALID_OPTION,
+            OCTOCELL_INTERNAL_ERROR,
+            OCTOCELL_INVALID_SKIN,
+            OCTOCELL_INVALID_GHOSTS,
+            OCTOCELL_TOO_MANY_PAIRS,
+            OCTOCELL_OUT_OF_MEMORY,
+            OCTOCELL_BOX_OVERFLOW,
+        ];
+        assert_eq!(all.len(), STATUS_NAMES.len());
+        for status in all {
+            // SAFETY: the names are static C strings.
+            let name = unsafe { CStr::from_ptr(octocell_status_name(status as u32)) };
+            assert_eq!(name.to_str().unwrap(), format!("{status:?}"));
+        }
+        for bad in [18, 99, u32::MAX] {
+            // SAFETY: as above.
+            assert_eq!(unsafe { CStr::from_ptr(octocell_status_name(bad)) }, c"unknown status");
+        }
+    }
+
+    /// A panic inside the boundary is a status and a message, and prints nothing: the test
+    /// runs itself as a child process and reads the child's stderr.
+    #[test]
+    fn a_caught_panic_prints_nothing() {
+        if std::env::var_os("OCTOCELL_PANIC_CHILD").is_some() {
+            let status = guarded(|| panic!("deliberate"));
+            assert_eq!(status, octocell_status::OCTOCELL_INTERNAL_ERROR);
+            // SAFETY: the message is a C string owned by this thread.
+            let message = unsafe { CStr::from_ptr(octocell_last_error()) }.to_str().unwrap().to_owned();
+            assert!(message.contains("deliberate") && message.contains("lib.rs"), "{message}");
+            return;
+        }
+        let exe = std::env::current_exe().unwrap();
+        let child = std::process::Command::new(exe)
+            .args(["--exact", "tests::a_caught_panic_prints_nothing", "--nocapture", "--test-threads", "1"])
+            .env("OCTOCELL_PANIC_CHILD", "1")
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&child.stderr);
+        assert!(child.status.success(), "child failed: {stderr}");
+        assert!(!stderr.contains("panicked"), "the caught panic printed: {stderr}");
+    }
 }

@@ -3,7 +3,7 @@
 //! Every algorithm (octree, grid, brute force) starts from the same `Binning`, so they all test
 //! the same wrapped positions with the same shift vectors and agree to the last bit.
 
-use crate::error::Error;
+use crate::error::{Error, MAX_CUTOFF, MIN_CUTOFF};
 use crate::geometry::simulation_box::{Basis, SimulationBox};
 use crate::memory::{resize_exact, vec_bytes};
 use rayon::prelude::*;
@@ -135,7 +135,9 @@ impl Binning {
                 ((highest[k] - lowest[k]) / leaf_side).floor() + 1.0
             };
             if leaves.is_nan() || leaves >= MAX_LEAVES_PER_AXIS {
-                return Err(Error::ExtentTooLarge { axis: k, leaves });
+                // The cutoff whose leaves would fit: the extent over the leaf budget.
+                let min_cutoff = (leaves * reach_side) / (MAX_LEAVES_PER_AXIS - 1.0);
+                return Err(Error::ExtentTooLarge { axis: k, leaves, min_cutoff });
             }
             dims[k] = leaves as u32;
             if periodic[k] {
@@ -268,11 +270,14 @@ pub(crate) fn squared_limit(cutoff2: f64, inclusive: bool) -> f64 {
     }
 }
 
-/// The checks of every search: a finite positive cutoff, a point count the indices address,
-/// finite coordinates.
+/// The checks of every search: a finite positive cutoff whose square is a normal double, a
+/// point count the indices address, finite coordinates.
 pub(crate) fn validate(points: &[[f64; 3]], cutoff: f64) -> Result<(), Error> {
     if !(cutoff.is_finite() && cutoff > 0.0) {
         return Err(Error::InvalidCutoff(cutoff));
+    }
+    if !(MIN_CUTOFF..=MAX_CUTOFF).contains(&cutoff) {
+        return Err(Error::CutoffOutOfRange(cutoff));
     }
     if points.len() >= u32::MAX as usize {
         return Err(Error::TooManyPoints(points.len()));

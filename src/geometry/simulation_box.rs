@@ -109,27 +109,45 @@ impl Basis {
         let mut lengths = [0.0; 3];
         for k in 0..3 {
             if periodic[k] {
-                if simbox.rows[k].iter().any(|v| !v.is_finite()) {
+                let row = simbox.rows[k];
+                if row.iter().any(|v| !v.is_finite()) {
                     return Err(Error::NonFiniteBox { row: k });
                 }
-                lengths[k] = norm(simbox.rows[k]);
+                lengths[k] = robust_norm(row);
+                if lengths[k].is_infinite() {
+                    let largest = row.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    return Err(Error::BoxOverflow { row: k, largest });
+                }
                 if lengths[k] == 0.0 {
                     return Err(Error::SingularBox { relative_volume: 0.0 });
                 }
             }
         }
         let basis = complete_basis(&simbox.rows, periodic, lengths);
-        let m = Matrix3::from_fn(|r, c| basis[r][c]);
-        let scale: f64 = (0..3).filter(|&k| periodic[k]).map(|k| lengths[k]).product();
-        let relative_volume = m.determinant().abs() / scale;
+        // The relative volume is the determinant of the rows scaled to unit length: no
+        // overflow or underflow whatever the box's scale.
+        let unit = Matrix3::from_fn(|r, c| if periodic[r] { basis[r][c] / lengths[r] } else { basis[r][c] });
+        let relative_volume = unit.determinant().abs();
         if relative_volume.is_nan() || relative_volume < SINGULAR_BOX_TOLERANCE {
             return Err(Error::SingularBox { relative_volume });
         }
-        let inverse = m.try_inverse().ok_or(Error::SingularBox { relative_volume })?;
+        let m = Matrix3::from_fn(|r, c| basis[r][c]);
+        let det = m.determinant().abs();
+        let plain = if det.is_finite() && det >= f64::MIN_POSITIVE { m.try_inverse() } else { None };
+        let inverse = match plain.filter(|i| i.iter().all(|v| v.is_finite())) {
+            Some(inverse) => inverse,
+            // Rows so long or so short that the plain inverse over- or underflows: invert the
+            // unit rows and scale (B = D U, so B^-1 = U^-1 D^-1).
+            None => {
+                let u = unit.try_inverse().ok_or(Error::SingularBox { relative_volume })?;
+                Matrix3::from_fn(|r, c| if periodic[c] { u[(r, c)] / lengths[c] } else { u[(r, c)] })
+            }
+        };
         let mut face_distance = [1.0; 3];
         for (k, h) in face_distance.iter_mut().enumerate() {
             if periodic[k] {
-                *h = 1.0 / inverse.column(k).norm();
+                let column = inverse.column(k);
+                *h = 1.0 / robust_norm([column[0], column[1], column[2]]);
             }
         }
         Ok(Basis { rows: basis, inverse, face_distance, periodic })
@@ -168,6 +186,21 @@ impl Basis {
 
 fn norm(v: [f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+/// |v|, scaled by its largest component where the plain sum of squares would over- or
+/// underflow (the plain value, bit for bit, everywhere else). Infinite only when |v| itself
+/// exceeds the largest double.
+fn robust_norm(v: [f64; 3]) -> f64 {
+    let plain = norm(v);
+    if plain.is_finite() && plain > 1e-150 {
+        return plain;
+    }
+    let m = v[0].abs().max(v[1].abs()).max(v[2].abs());
+    if m == 0.0 {
+        return 0.0;
+    }
+    m * norm([v[0] / m, v[1] / m, v[2] / m])
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {

@@ -1,5 +1,6 @@
 //! The output of a search: a neighbour list, or pairs handed one by one to a visitor.
 
+use crate::error::Error;
 use crate::memory::vec_bytes;
 use crate::options::{Algorithm, Options};
 use crate::search::PairSink;
@@ -34,7 +35,7 @@ impl Pair {
     /// assert_eq!(p.distance(), 2.0);
     /// ```
     pub fn distance(&self) -> f64 {
-        self.distance2.sqrt()
+        distance(self.distance2, self.vector)
     }
 }
 
@@ -45,6 +46,8 @@ pub(crate) struct Wanted {
     pub shifts: bool,
     pub distances: bool,
     pub vectors: bool,
+    /// Most rows the list may hold (`Options::max_pairs`).
+    pub max_rows: usize,
 }
 
 impl Wanted {
@@ -54,11 +57,14 @@ impl Wanted {
             shifts: options.return_shifts,
             distances: options.return_distances,
             vectors: options.return_vectors,
+            max_rows: options.max_pairs.unwrap_or(usize::MAX),
         }
     }
 }
 
-/// Growable pair storage; only the requested columns are filled.
+/// Growable pair storage; only the requested columns are filled. Growth is fallible: running
+/// out of memory, or past `Options::max_pairs`, stops the search with `failure` set instead of
+/// aborting the process.
 #[derive(Debug, Default)]
 pub(crate) struct PairBuffers {
     pub wanted: Wanted,
@@ -66,32 +72,119 @@ pub(crate) struct PairBuffers {
     pub shifts: Vec<[i32; 3]>,
     pub distances: Vec<f64>,
     pub vectors: Vec<[f64; 3]>,
+    /// Most rows the buffers may hold (a full list stores two per pair).
+    limit: usize,
+    /// Rows that fit without growing: the smallest capacity of a wanted column, at most
+    /// `limit`. The hot path compares the length with this one number.
+    room: usize,
+    /// Why the last fill stopped early.
+    pub failure: Option<Error>,
 }
 
 impl PairBuffers {
     /// Empties the buffers for a new search; columns not wanted are freed.
     pub fn reset(&mut self, wanted: Wanted) {
+        let limit = wanted.max_rows;
         self.wanted = wanted;
         self.pairs.clear();
         for_column(&mut self.shifts, wanted.shifts);
         for_column(&mut self.distances, wanted.distances);
         for_column(&mut self.vectors, wanted.vectors);
+        self.limit = limit;
+        self.failure = None;
+        self.room = self.capacity().min(limit);
+    }
+
+    /// Empties the buffers after a failed fill, keeping their allocations.
+    pub fn clear(&mut self) {
+        self.pairs.clear();
+        self.shifts.clear();
+        self.distances.clear();
+        self.vectors.clear();
+    }
+
+    /// The smallest capacity of a wanted column.
+    fn capacity(&self) -> usize {
+        let mut cap = self.pairs.capacity();
+        if self.wanted.shifts {
+            cap = cap.min(self.shifts.capacity());
+        }
+        if self.wanted.distances {
+            cap = cap.min(self.distances.capacity());
+        }
+        if self.wanted.vectors {
+            cap = cap.min(self.vectors.capacity());
+        }
+        cap
+    }
+
+    /// Bytes of one row of the wanted columns.
+    fn row_bytes(&self) -> usize {
+        let w = self.wanted;
+        8 + if w.shifts { 12 } else { 0 } + if w.distances { 8 } else { 0 } + if w.vectors { 24 } else { 0 }
+    }
+
+    /// Makes room for one more row as `Vec::push` would (doubling), without aborting: false
+    /// with `failure` set when the limit is reached or the allocation fails.
+    #[cold]
+    #[inline(never)]
+    fn grow(&mut self) -> bool {
+        let len = self.pairs.len();
+        if len >= self.limit {
+            self.failure = Some(Error::TooManyPairs { limit: self.limit });
+            return false;
+        }
+        let grown = self.pairs.try_reserve(1).is_ok()
+            && (!self.wanted.shifts || self.shifts.try_reserve(1).is_ok())
+            && (!self.wanted.distances || self.distances.try_reserve(1).is_ok())
+            && (!self.wanted.vectors || self.vectors.try_reserve(1).is_ok());
+        if !grown {
+            let pairs = 2 * len.max(2);
+            self.failure = Some(Error::OutOfMemory { pairs, bytes: pairs.saturating_mul(self.row_bytes()) });
+            return false;
+        }
+        self.room = self.capacity().min(self.limit);
+        true
     }
 
     /// Appends `chunks` in order, each column copied by the threads of the current rayon pool.
-    pub fn concat(&mut self, chunks: &[PairBuffers]) {
+    /// Checks the limit and reserves every column first, so that on failure nothing is copied.
+    pub fn concat(&mut self, chunks: &[PairBuffers]) -> Result<(), Error> {
+        if let Some(failure) = chunks.iter().find_map(|c| c.failure.clone()) {
+            return Err(failure);
+        }
+        let total: usize = chunks.iter().map(|c| c.pairs.len()).sum();
+        let rows = self.pairs.len() + total;
+        if rows > self.limit {
+            return Err(Error::TooManyPairs { limit: self.limit });
+        }
+        let out_of_memory = Error::OutOfMemory { pairs: rows, bytes: rows.saturating_mul(self.row_bytes()) };
+        let w = self.wanted;
+        let reserved = self.pairs.try_reserve_exact(total).is_ok()
+            && (!w.shifts || self.shifts.try_reserve_exact(total).is_ok())
+            && (!w.distances || self.distances.try_reserve_exact(total).is_ok())
+            && (!w.vectors || self.vectors.try_reserve_exact(total).is_ok());
+        if !reserved {
+            return Err(out_of_memory);
+        }
         concat_column(&mut self.pairs, chunks, |c| &c.pairs);
         concat_column(&mut self.shifts, chunks, |c| &c.shifts);
         concat_column(&mut self.distances, chunks, |c| &c.distances);
         concat_column(&mut self.vectors, chunks, |c| &c.vectors);
+        Ok(())
     }
 
     pub fn bytes(&self) -> usize {
         vec_bytes(&self.pairs) + vec_bytes(&self.shifts) + vec_bytes(&self.distances) + vec_bytes(&self.vectors)
     }
 
+    /// Appends one row; false (with `failure` set) when there is no room and none can be made.
     #[inline(always)]
-    fn push(&mut self, i: u32, j: u32, shift: [i32; 3], vector: [f64; 3], d: f64) {
+    #[must_use]
+    fn push(&mut self, i: u32, j: u32, shift: [i32; 3], vector: [f64; 3], d: f64) -> bool {
+        if self.pairs.len() == self.room && !self.grow() {
+            return false;
+        }
         self.pairs.push([i, j]);
         if self.wanted.shifts {
             self.shifts.push(shift);
@@ -102,6 +195,7 @@ impl PairBuffers {
         if self.wanted.vectors {
             self.vectors.push(vector);
         }
+        true
     }
 }
 
@@ -119,7 +213,7 @@ fn concat_column<T: Copy + Send + Sync>(
         return;
     }
     let start = out.len();
-    out.reserve_exact(total);
+    debug_assert!(out.capacity() - start >= total, "reserved by the caller");
     let mut spare = &mut out.spare_capacity_mut()[..total];
     let mut places = Vec::with_capacity(chunks.len());
     for c in chunks {
@@ -146,13 +240,38 @@ fn for_column<T>(v: &mut Vec<T>, wanted: bool) {
 impl PairSink for PairBuffers {
     #[inline(always)]
     fn pair(&mut self, i: u32, j: u32, shift: [i32; 3], vector: [f64; 3], d2: f64) -> ControlFlow<()> {
-        let d = if self.wanted.distances { d2.sqrt() } else { 0.0 };
-        self.push(i, j, shift, vector, d);
-        if self.wanted.full {
-            self.push(j, i, [-shift[0], -shift[1], -shift[2]], [-vector[0], -vector[1], -vector[2]], d);
+        let d = if self.wanted.distances { distance(d2, vector) } else { 0.0 };
+        if !self.push(i, j, shift, vector, d) {
+            return ControlFlow::Break(());
+        }
+        if self.wanted.full
+            && !self.push(j, i, [-shift[0], -shift[1], -shift[2]], [-vector[0], -vector[1], -vector[2]], d)
+        {
+            return ControlFlow::Break(());
         }
         ControlFlow::Continue(())
     }
+}
+
+/// |r| from its square, or from r itself where the square lost its precision to underflow
+/// (|r| below about 1e-154): the distance is then exact too, not 0 or a subnormal's few bits.
+#[inline(always)]
+pub(crate) fn distance(d2: f64, r: [f64; 3]) -> f64 {
+    if d2 >= f64::MIN_POSITIVE {
+        d2.sqrt()
+    } else {
+        scaled_norm(r)
+    }
+}
+
+#[cold]
+fn scaled_norm(r: [f64; 3]) -> f64 {
+    let m = r[0].abs().max(r[1].abs()).max(r[2].abs());
+    if m == 0.0 {
+        return 0.0;
+    }
+    let s = [r[0] / m, r[1] / m, r[2] / m];
+    m * (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt()
 }
 
 /// Where a search writes its pairs: the list's buffers, which the leaf-pair search may fill in

@@ -17,11 +17,20 @@ pub(crate) const PARALLEL_POINTS: usize = 4 * POINTS_PER_CHUNK;
 /// Verlet candidates per parallel chunk of the filter.
 pub(crate) const CANDIDATES_PER_CHUNK: usize = 1 << 16;
 
-/// The threads a call may use.
-pub(crate) fn thread_count(options: &Options) -> usize {
+/// Most threads a call runs on, as a multiple of the cores: `n_threads` above it is clamped.
+pub const MAX_THREADS_PER_CORE: usize = 4;
+
+/// The threads a call on `points` points may use: one below `PARALLEL_POINTS` (no pool is
+/// woken or built for a small input), else `n_threads` (0 = rayon's global pool) clamped to
+/// `MAX_THREADS_PER_CORE` times the available cores.
+pub(crate) fn thread_count(options: &Options, points: usize) -> usize {
+    if points < PARALLEL_POINTS {
+        return 1;
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     match options.n_threads {
         0 => rayon::current_num_threads(),
-        n => n,
+        n => n.min(MAX_THREADS_PER_CORE * cores),
     }
 }
 
@@ -42,7 +51,8 @@ impl Parallel {
 
     /// Runs `work` over `ranges` in parallel, each range with its own state and its own pair
     /// buffer, then appends the buffers to `out` in the order of the ranges, copying them in
-    /// parallel too.
+    /// parallel too. A chunk that ran out of memory or past the limit, or a concatenation that
+    /// would, sets `out.failure` and appends nothing.
     pub fn run_chunks<R: Sync, C: Send>(
         &mut self,
         threads: usize,
@@ -63,7 +73,9 @@ impl Parallel {
                     work(range, state, buffer);
                 },
             );
-            out.concat(chunks);
+            if let Err(failure) = out.concat(chunks) {
+                out.failure = Some(failure);
+            }
         });
     }
 
@@ -78,10 +90,17 @@ fn install(pool: &mut Option<(usize, rayon::ThreadPool)>, threads: usize, work: 
         return work();
     }
     if pool.as_ref().map(|(n, _)| *n) != Some(threads) {
-        let built = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a thread pool");
+        // Threads the system refuses to start: the call runs on rayon's global pool instead.
+        let Ok(built) = rayon::ThreadPoolBuilder::new().num_threads(threads).build() else {
+            *pool = None;
+            return work();
+        };
         *pool = Some((threads, built));
     }
-    pool.as_ref().expect("just built").1.install(work)
+    match pool {
+        Some((_, built)) => built.install(work),
+        None => work(),
+    }
 }
 
 /// Contiguous leaf ranges of about `POINTS_PER_CHUNK` points each, from the leaf starts of

@@ -7,7 +7,7 @@
 //! largest displacements add up to at most the skin. The filter then applies the same cutoff
 //! test as a direct search to the current positions.
 
-use crate::error::Error;
+use crate::error::{Error, MAX_CUTOFF};
 use crate::geometry::binning::{squared_limit, validate};
 use crate::geometry::simulation_box::{Basis, SimulationBox};
 use crate::memory::vec_bytes;
@@ -60,6 +60,10 @@ impl Verlet {
         }
         // The cutoff itself is checked: cutoff + skin may be positive when the cutoff is not.
         validate(points, options.cutoff)?;
+        let reach = options.cutoff + options.skin;
+        if reach > MAX_CUTOFF {
+            return Err(Error::SkinOutOfRange { cutoff: options.cutoff, skin: options.skin });
+        }
         validate_ghosts(points.len(), simbox, options)?;
         if !self.needs_rebuild(points, simbox, options) {
             return Ok(false);
@@ -75,7 +79,7 @@ impl Verlet {
 
     /// Filters the candidates at the cutoff into `list` (in parallel chunks when the call
     /// allows threads and there are enough candidates), with the memory figures of the build
-    /// and the tests of this call.
+    /// and the tests of this call. Out of memory or past `max_pairs`, the list is left empty.
     pub fn filter_into_list(
         &self,
         points: &[[f64; 3]],
@@ -83,9 +87,9 @@ impl Verlet {
         rebuilt: bool,
         parallel: &mut Parallel,
         list: &mut NeighborList,
-    ) {
+    ) -> Result<(), Error> {
         list.buffers.reset(Wanted::of(options));
-        let threads = thread_count(options);
+        let threads = thread_count(options, points.len());
         let candidates = self.len();
         let mut chunk_bytes = 0;
         if threads == 1 || candidates < 2 * CANDIDATES_PER_CHUNK {
@@ -98,6 +102,10 @@ impl Verlet {
             parallel.run_chunks(threads, &ranges, &mut vec![(); ranges.len()], &mut list.buffers, work);
             chunk_bytes = parallel.chunk_bytes();
         }
+        if let Some(failure) = list.buffers.failure.take() {
+            list.buffers.clear();
+            return Err(failure);
+        }
         let build = &self.candidates;
         list.cell_bytes = build.cell_bytes;
         list.search_bytes = build.search_bytes + self.bytes() + chunk_bytes;
@@ -106,6 +114,7 @@ impl Verlet {
         // The filter tests every candidate once; the build's tests count when it ran.
         list.distance_tests = candidates as u64 + if rebuilt { build.distance_tests } else { 0 };
         list.leaf_visits = if rebuilt { build.leaf_visits } else { 0 };
+        Ok(())
     }
 
     /// Whether the candidates must be rebuilt for these (validated) inputs.
@@ -142,6 +151,7 @@ impl Verlet {
             return_vectors: false,
             skin: 0.0,
             newton: false,
+            max_pairs: None,
             ..*options
         }
     }

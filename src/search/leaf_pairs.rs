@@ -95,6 +95,10 @@ impl Neighborhood {
     }
 }
 
+/// Most points gathered at once from a leaf's neighbours: bounds the scratch at a few MB
+/// whatever the cutoff (a cutoff 20 times a box of 1000 points gathers 34 million images).
+const NEIGHBORHOOD_POINTS: usize = 1 << 16;
+
 /// Tests the leaves in `leaves` against themselves and their half-stencil neighbours, handing
 /// every pair found to `sink`. Points with an index at or above `owned` are ghosts
 /// ([`owned_points`](crate::search::owned_points)): a ghost is tested against owned candidates
@@ -106,7 +110,8 @@ impl Neighborhood {
 /// leaf's own points][the neighbours' owned points, unshifted, then through periodic faces][the
 /// neighbours' ghosts]: an owned point is tested against every later candidate, a ghost only
 /// against the neighbours' owned points (the leaf's owned points met it already, as the
-/// earlier side). A leaf may be its own periodic image: then i = j is a pair too.
+/// earlier side). A leaf may be its own periodic image: then i = j is a pair too. Where the
+/// neighbours hold more than `NEIGHBORHOOD_POINTS` points they are gathered in batches.
 ///
 /// Compiled once per CPU target (AVX2, and the portable build) and picked at run time. Rust
 /// never fuses or reorders floating-point operations, so every build gives the same bits.
@@ -140,33 +145,57 @@ pub(crate) fn search_leaves<L: LeafSet, S: PairSink>(
         }
         half_neighbors(set, binning, a, &mut neighbors);
         let a_owned = owned_end(ra.clone());
-        neighborhood.clear();
-        neighborhood.extend(sorted, ra.clone(), [0; 3], [0.0; 3]);
-        for &(b, shift) in neighbors.iter().filter(|(_, s)| *s == [0; 3]) {
-            let rb = sorted.range(b as usize);
-            neighborhood.extend(sorted, rb.start..owned_end(rb), shift, [0.0; 3]);
-        }
-        for &(b, shift) in neighbors.iter().filter(|(_, s)| *s != [0; 3]) {
-            let rb = sorted.range(b as usize);
-            neighborhood.extend(sorted, rb.start..owned_end(rb), shift, basis.shift_vector(shift));
-        }
-        let owned_candidates = neighborhood.len();
-        if ghosts && a_owned > ra.start {
-            // Only the leaf's owned points meet the neighbours' ghosts. Ghosts come with an
-            // open box: no neighbour is shifted.
-            for &(b, shift) in &neighbors {
-                let rb = sorted.range(b as usize);
-                neighborhood.extend(sorted, owned_end(rb.clone())..rb.end, shift, [0.0; 3]);
-            }
-        }
-        let total = neighborhood.len();
         neighborhood.visits += 1 + neighbors.len() as u64;
-        for si in ra.clone() {
-            // Within the leaf only the later points: i < j.
-            let first = si - ra.start + 1;
-            let run = if si < a_owned { first..total } else { ra.len()..owned_candidates };
-            neighborhood.tests += run.len() as u64;
-            point_against_candidates(sorted, si, neighborhood, run, limit, &mut scratch, sink)?;
+        // The neighbours in batches of at most `NEIGHBORHOOD_POINTS` points (one batch but
+        // where a cutoff many times the box puts a leaf's images by the thousand around it).
+        let mut next = 0;
+        loop {
+            let first_batch = next == 0;
+            let mut end = next;
+            let mut count = if first_batch { ra.len() } else { 0 };
+            while end < neighbors.len() {
+                let more = sorted.range(neighbors[end].0 as usize).len();
+                if end > next && count + more > NEIGHBORHOOD_POINTS {
+                    break;
+                }
+                count += more;
+                end += 1;
+            }
+            let batch = &neighbors[next..end];
+            neighborhood.clear();
+            if first_batch {
+                neighborhood.extend(sorted, ra.clone(), [0; 3], [0.0; 3]);
+            }
+            let own = neighborhood.len();
+            for &(b, shift) in batch.iter().filter(|(_, s)| *s == [0; 3]) {
+                let rb = sorted.range(b as usize);
+                neighborhood.extend(sorted, rb.start..owned_end(rb), shift, [0.0; 3]);
+            }
+            for &(b, shift) in batch.iter().filter(|(_, s)| *s != [0; 3]) {
+                let rb = sorted.range(b as usize);
+                neighborhood.extend(sorted, rb.start..owned_end(rb), shift, basis.shift_vector(shift));
+            }
+            let owned_candidates = neighborhood.len();
+            if ghosts && a_owned > ra.start {
+                // Only the leaf's owned points meet the neighbours' ghosts. Ghosts come with
+                // an open box: no neighbour is shifted.
+                for &(b, shift) in batch {
+                    let rb = sorted.range(b as usize);
+                    neighborhood.extend(sorted, owned_end(rb.clone())..rb.end, shift, [0.0; 3]);
+                }
+            }
+            let total = neighborhood.len();
+            for si in ra.clone() {
+                // Within the leaf only the later points: i < j.
+                let from = if first_batch { si - ra.start + 1 } else { 0 };
+                let run = if si < a_owned { from..total } else { own..owned_candidates };
+                neighborhood.tests += run.len() as u64;
+                point_against_candidates(sorted, si, neighborhood, run, limit, &mut scratch, sink)?;
+            }
+            next = end;
+            if next >= neighbors.len() {
+                break;
+            }
         }
     }
     neighborhood.neighbors = neighbors;
