@@ -39,7 +39,15 @@ FUZZ_SECONDS=${FUZZ_SECONDS:-120} cargo test --release --test fuzz -- --ignored 
 step "docs"
 RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
 
-step "C tests"
+step "Miri over the C shims (cargo +nightly miri test -p octocell-c --lib)"
+if ! rustup toolchain list | grep -q '^nightly'; then
+    rustup toolchain install nightly --profile minimal --component miri --component rust-src
+elif ! rustup component list --toolchain nightly --installed | grep -q '^miri'; then
+    rustup component add --toolchain nightly miri rust-src
+fi
+cargo +nightly miri test --quiet -p octocell-c --lib
+
+step "C tests (AddressSanitizer and UBSan, valgrind, out of memory, a fuzz of the ABI)"
 tests/c/run.sh
 
 step "install the C package, build the examples against it, LAMMPS fix external on 1 and 2 ranks"

@@ -27,7 +27,7 @@ fn sorted_pairs(points: &[[f64; 3]], options: &Options) -> Vec<(u32, u32, f64)> 
     let list = neighbor_list(points, &SimulationBox::open(), &options).unwrap();
     let mut got: Vec<_> =
         list.pairs().iter().zip(list.distances().unwrap()).map(|(&[i, j], &d)| (i.min(j), i.max(j), d)).collect();
-    got.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+    got.sort_by_key(|a| (a.0, a.1));
     got
 }
 

@@ -654,9 +654,116 @@ mod tests {
         }
     }
 
+    /// The shims as a C caller drives them, small enough for Miri (`cargo +nightly miri test
+    /// -p octocell-c --lib`), which checks that no call reads out of bounds, forms an invalid
+    /// value or leaks: options with bool bytes of 2 and 0xFF and enums out of range, unaligned
+    /// points, a visitor that stops, a list reused then freed twice.
+    #[test]
+    fn the_shims_as_a_c_caller_drives_them() {
+        let points = [0.0, 0.0, 0.0, 0.9, 0.0, 0.0, 2.9, 0.0, 0.0, 1.5, 1.5, 1.5];
+        let rows = [3.0, 0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0, 3.0];
+        let mut list = octocell_neighbor_list {
+            length: 0,
+            pairs: ptr::null(),
+            shifts: ptr::null(),
+            distances: ptr::null(),
+            vectors: ptr::null(),
+            cell_bytes: 0,
+            search_bytes: 0,
+            opaque: ptr::null_mut(),
+        };
+        let mut options = octocell_options_default(1.2);
+        let periodic = [2u8, 0xff, 1];
+        // Bytes that are no Rust bool, written as a C caller may.
+        // SAFETY: writing a u8 into the bytes of a bool field of a local, read back only as u8.
+        unsafe {
+            ptr::addr_of_mut!(options.full).cast::<u8>().write(2);
+            ptr::addr_of_mut!(options.return_distances).cast::<u8>().write(0xff);
+        }
+        // SAFETY: valid pointers to the arrays above and to `list`.
+        let status = unsafe {
+            octocell_neighbors(
+                points.as_ptr(),
+                4,
+                rows.as_ptr(),
+                periodic.as_ptr().cast(),
+                ptr::addr_of!(options),
+                &mut list,
+            )
+        };
+        assert_eq!(status, octocell_status::OCTOCELL_OK);
+        // 0-1 at 0.9, 0-2 and 1-2 through the face at 0.1 and 1.0: both orientations (full).
+        assert_eq!(list.length, 6);
+        // SAFETY: the library's arrays hold `length` rows.
+        let distances = unsafe { std::slice::from_raw_parts(list.distances, list.length) };
+        assert!(distances.iter().all(|&d| [0.9, 0.1, 1.0].iter().any(|w| (d - w).abs() < 1e-12)));
+        // Unaligned points: the same list.
+        let mut bytes = vec![0u8; 8 * points.len() + 1];
+        for (k, v) in points.iter().enumerate() {
+            bytes[1 + 8 * k..9 + 8 * k].copy_from_slice(&v.to_ne_bytes());
+        }
+        // SAFETY: as above; the points are read unaligned.
+        let status = unsafe {
+            octocell_neighbors(
+                bytes.as_ptr().add(1).cast(),
+                4,
+                rows.as_ptr(),
+                periodic.as_ptr().cast(),
+                ptr::addr_of!(options),
+                &mut list,
+            )
+        };
+        assert_eq!((status, list.length), (octocell_status::OCTOCELL_OK, 6));
+        // An enumeration out of range: refused, the list kept.
+        // SAFETY: writing a u32 into the enum field of a local, read back only as u32.
+        unsafe { ptr::addr_of_mut!(options.algorithm).cast::<u32>().write(0x7f7f_7f7f) };
+        // SAFETY: as above.
+        let status = unsafe {
+            octocell_neighbors(
+                points.as_ptr(),
+                4,
+                rows.as_ptr(),
+                periodic.as_ptr().cast(),
+                ptr::addr_of!(options),
+                &mut list,
+            )
+        };
+        assert_eq!((status, list.length), (octocell_status::OCTOCELL_INVALID_OPTION, 6));
+        // A visitor that stops after the first pair.
+        unsafe extern "C" fn first(user: *mut c_void, _: usize, _: usize, _: *const i32, _: *const f64, _: f64) -> i32 {
+            // SAFETY: `user` is the counter passed below.
+            unsafe { *user.cast::<u32>() += 1 };
+            1
+        }
+        let mut count = 0u32;
+        let options = octocell_options_default(1.2);
+        // SAFETY: as above; `count` outlives the call.
+        let status = unsafe {
+            octocell_visit_pairs(
+                points.as_ptr(),
+                4,
+                rows.as_ptr(),
+                periodic.as_ptr().cast(),
+                &options,
+                Some(first),
+                ptr::addr_of_mut!(count).cast(),
+            )
+        };
+        assert_eq!((status, count), (octocell_status::OCTOCELL_OK, 1));
+        // SAFETY: `list` came from this library; freeing twice is allowed.
+        unsafe {
+            assert_eq!(octocell_rebuild_count(&list), 2);
+            octocell_neighbor_list_free(&mut list);
+            octocell_neighbor_list_free(&mut list);
+            octocell_neighbor_list_free(ptr::null_mut());
+        }
+        assert!(list.opaque.is_null() && list.length == 0);
+    }
+
     /// A panic inside the boundary is a status and a message, and prints nothing: the test
     /// runs itself as a child process and reads the child's stderr.
     #[test]
+    #[cfg_attr(miri, ignore = "Miri runs no child process")]
     fn a_caught_panic_prints_nothing() {
         if std::env::var_os("OCTOCELL_PANIC_CHILD").is_some() {
             let status = guarded(|| panic!("deliberate"));

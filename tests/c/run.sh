@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# Builds the C library, checks that the header compiles as C99 and C++ with every warning an
-# error, and runs the C tests and the C example under AddressSanitizer (static library) and
-# valgrind (shared library), failing on any error or leak.
+# Builds the C library on its own (so that no feature of another workspace member, chemfiles
+# above all, reaches it), checks that it holds no chemfiles and needs no libstdc++, checks that
+# the header compiles as C99 and C++ with every warning an error, and runs the C tests and the
+# C example under AddressSanitizer with UBSan (static library) and valgrind (shared library),
+# the out-of-memory test under a lowered `ulimit -v`, and a time-bounded fuzz of the ABI under
+# AddressSanitizer and UBSan (C_FUZZ_SECONDS, default 60), failing on any error or leak.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=tests/c/build
@@ -9,20 +12,34 @@ mkdir -p "$out"
 cargo build --release -p octocell-c
 lib=target/release
 warn=(-Wall -Wextra -Werror -pedantic -Iinclude)
+sanitize=(-g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+
+if nm "$lib/liboctocell.so" | grep -q chfl_ || ldd "$lib/liboctocell.so" | grep -q libstdc++; then
+    echo "liboctocell.so contains chemfiles or needs libstdc++" >&2
+    exit 1
+fi
+echo "liboctocell.so: $(( $(stat -c %s "$lib/liboctocell.so") / 1000000 )) MB, no chemfiles, no libstdc++"
 
 cc -std=c99 "${warn[@]}" -fsyntax-only -x c include/octocell.h
 c++ -std=c++11 "${warn[@]}" tests/c/header.cpp -L"$lib" -l:liboctocell.a -lpthread -ldl -lm -o "$out/header_cpp"
 "$out/header_cpp"
 
-for prog in tests/c/test_capi.c examples/c/quickstart.c; do
+for prog in tests/c/test_capi.c tests/c/test_adversarial.c examples/c/quickstart.c; do
     name=$(basename "$prog" .c)
-    # AddressSanitizer, with LeakSanitizer, on the static library.
-    cc -std=c99 "${warn[@]}" -g -fsanitize=address -fno-omit-frame-pointer "$prog" \
-        "$lib/liboctocell.a" -lpthread -ldl -lm -o "$out/${name}_asan"
-    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 "$out/${name}_asan" > "$out/${name}_asan.txt"
+    # AddressSanitizer with LeakSanitizer, and UBSan, on the static library.
+    cc -std=c99 "${warn[@]}" "${sanitize[@]}" "$prog" "$lib/liboctocell.a" -lpthread -ldl -lm -o "$out/${name}_asan"
+    "$out/${name}_asan" > "$out/${name}_asan.txt"
     # valgrind on the shared library.
     cc -std=c99 "${warn[@]}" -g "$prog" -L"$lib" -loctocell -lm -Wl,-rpath,"$PWD/$lib" -o "$out/${name}_so"
     valgrind -q --error-exitcode=1 --leak-check=full --show-possibly-lost=no --errors-for-leak-kinds=definite,indirect \
         "$out/${name}_so" > "$out/${name}_valgrind.txt"
     tail -n 1 "$out/${name}_asan.txt"
 done
+
+# Out of memory: a status, then a working call. No sanitizer: they reserve terabytes.
+cc -std=c99 "${warn[@]}" -O1 tests/c/test_oom.c "$lib/liboctocell.a" -lpthread -ldl -lm -o "$out/test_oom"
+(ulimit -v 1500000; "$out/test_oom")
+
+cc -std=c99 "${warn[@]}" -O1 "${sanitize[@]}" tests/c/fuzz_capi.c "$lib/liboctocell.a" -lpthread -ldl -lm -o "$out/fuzz_capi"
+"$out/fuzz_capi" "${C_FUZZ_SECONDS:-60}"
