@@ -175,9 +175,10 @@ typedef struct octocell_options {
    * `octocell_neighbors` again keeps candidate pairs found at cutoff + skin and, while the
    * two largest displacements since they were found add up to at most the skin, only
    * filters them at the cutoff: every call still returns exactly the pairs within the
-   * cutoff at the positions given. A different box, point count, cutoff, skin, algorithm
-   * or traversal forces a new search, and so does wrapping a point into the box (positions
-   * are compared as given). `octocell_rebuild_count` tells how many searches ran.
+   * cutoff at the positions given. A different box, point count, cutoff, skin, algorithm,
+   * traversal, leaf division or ghost count forces a new search, and so does wrapping a
+   * point into the box (positions are compared as given). `octocell_rebuild_count` tells
+   * how many searches ran.
    */
   double skin;
   /**

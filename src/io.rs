@@ -62,16 +62,60 @@ pub fn frame_system(frame: &Frame) -> (Vec<[f64; 3]>, SimulationBox) {
 /// "PDB", "LAMMPS Data", ...) or empty to guess from the extension.
 ///
 /// # Errors
-/// Whatever chemfiles reports: a missing file, an unknown format, a malformed record.
+/// Whatever chemfiles reports (a missing file, an unknown format, a malformed record), and a
+/// file in which chemfiles found no atom at all (random bytes read as PDB, say): never 0
+/// points. chemfiles' own messages that are no valid UTF-8, which would panic inside the
+/// chemfiles crate, come back as errors too.
 ///
 /// ```no_run
 /// let (points, simbox) = octocell::io::read_system("data/droplet.xyz", "").unwrap();
 /// ```
 pub fn read_system(path: impl AsRef<Path>, format: &str) -> Result<(Vec<[f64; 3]>, SimulationBox), chemfiles::Error> {
-    let mut trajectory = Trajectory::open_with_format(path.as_ref(), 'r', format)?;
-    let mut frame = Frame::new();
-    trajectory.read(&mut frame)?;
+    let path = path.as_ref();
+    route_warnings();
+    let frame = quietly(|| {
+        let mut trajectory = Trajectory::open_with_format(path, 'r', format)?;
+        let mut frame = Frame::new();
+        trajectory.read(&mut frame)?;
+        Ok(frame)
+    })?;
+    if frame.size() == 0 {
+        let what =
+            if format.is_empty() { "a file of its extension's format".to_string() } else { format!("a {format} file") };
+        return Err(chemfiles::Error {
+            status: chemfiles::Status::FormatError,
+            message: format!("no atom found in {}: it is not {what}, or it is empty", path.display()),
+        });
+    }
     Ok(frame_system(&frame))
+}
+
+thread_local! {
+    /// Whether this thread is inside a chemfiles call made by `quietly`.
+    static IN_CHEMFILES: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs a chemfiles call, turning a panic of the chemfiles crate (it panics on messages that
+/// are no valid UTF-8) into an error, without printing it.
+fn quietly<T>(call: impl FnOnce() -> Result<T, chemfiles::Error>) -> Result<T, chemfiles::Error> {
+    static HOOK: std::sync::Once = std::sync::Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !IN_CHEMFILES.with(|c| c.get()) {
+                previous(info);
+            }
+        }));
+    });
+    IN_CHEMFILES.with(|c| c.set(true));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(call));
+    IN_CHEMFILES.with(|c| c.set(false));
+    result.unwrap_or_else(|_| {
+        Err(chemfiles::Error {
+            status: chemfiles::Status::FormatError,
+            message: "chemfiles could not read the file, and its message is no valid text (a binary file?)".into(),
+        })
+    })
 }
 
 /// Writes one frame of point particles named `name`, with the box as its cell.
@@ -98,12 +142,51 @@ pub fn write_system(
     trajectory.write(&frame)
 }
 
-/// Stops chemfiles from printing its own warnings on standard error; its errors still come
-/// back as values (and say the same thing).
+/// chemfiles' warnings since the last call, as text (bytes that are no valid UTF-8 replaced),
+/// instead of chemfiles printing them on standard error itself. The first call routes them
+/// here; they are kept until taken. chemfiles' own Rust callback would panic on a warning that
+/// is no valid UTF-8 (random bytes read as PDB make many): this one reads every warning.
 ///
 /// ```
-/// octocell::io::silence_chemfiles_warnings();
+/// assert!(octocell::io::chemfiles_warnings().is_empty());
 /// ```
-pub fn silence_chemfiles_warnings() {
-    chemfiles::set_warning_callback(|_: &str| {});
+pub fn chemfiles_warnings() -> Vec<String> {
+    route_warnings();
+    std::mem::take(&mut *WARNINGS.lock().unwrap_or_else(|e| e.into_inner()))
+}
+
+/// Hands chemfiles our warning callback, once.
+#[allow(unsafe_code)]
+fn route_warnings() {
+    static ROUTED: std::sync::Once = std::sync::Once::new();
+    ROUTED.call_once(|| {
+        // SAFETY: a plain C function that reads its argument as chemfiles documents it, kept
+        // for the life of the process.
+        let _ = unsafe { chemfiles_sys::chfl_set_warning_callback(keep_warning) };
+    });
+}
+
+/// Warnings not taken yet (at most `MAX_WARNINGS`, then a count).
+static WARNINGS: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+const MAX_WARNINGS: usize = 100;
+
+#[allow(unsafe_code)]
+extern "C" fn keep_warning(message: *const std::ffi::c_char) {
+    if message.is_null() {
+        return;
+    }
+    // SAFETY: chemfiles passes a NUL-terminated string valid during the call.
+    let text = unsafe { std::ffi::CStr::from_ptr(message) }.to_string_lossy();
+    // Binary garbage from the file stays off the terminal: control characters become '?', and
+    // a warning is cut at 200 characters.
+    let mut shown: String = text.chars().take(200).map(|c| if c.is_control() { '?' } else { c }).collect();
+    if text.chars().nth(200).is_some() {
+        shown.push_str("...");
+    }
+    let mut warnings = WARNINGS.lock().unwrap_or_else(|e| e.into_inner());
+    match warnings.len() {
+        n if n < MAX_WARNINGS => warnings.push(shown),
+        MAX_WARNINGS => warnings.push("(more warnings left out)".into()),
+        _ => {}
+    }
 }

@@ -120,9 +120,10 @@ pub struct octocell_options {
     /// `octocell_neighbors` again keeps candidate pairs found at cutoff + skin and, while the
     /// two largest displacements since they were found add up to at most the skin, only
     /// filters them at the cutoff: every call still returns exactly the pairs within the
-    /// cutoff at the positions given. A different box, point count, cutoff, skin, algorithm
-    /// or traversal forces a new search, and so does wrapping a point into the box (positions
-    /// are compared as given). `octocell_rebuild_count` tells how many searches ran.
+    /// cutoff at the positions given. A different box, point count, cutoff, skin, algorithm,
+    /// traversal, leaf division or ghost count forces a new search, and so does wrapping a
+    /// point into the box (positions are compared as given). `octocell_rebuild_count` tells
+    /// how many searches ran.
     pub skin: f64,
     /// Leaves of side cutoff / leaf_divisions, 1 to 4 (default 1, the paper's r_e; 2 is
     /// LAMMPS's default bin of half the cutoff). Other values: OCTOCELL_INVALID_OPTION.
@@ -261,21 +262,31 @@ fn guarded(body: impl FnOnce() -> octocell_status) -> octocell_status {
 /// `octocell_neighbors`).
 #[no_mangle]
 pub extern "C" fn octocell_options_default(cutoff: f64) -> octocell_options {
+    // The defaults are the Rust crate's, written there only.
+    let o = Options::new(cutoff);
     octocell_options {
-        cutoff,
-        full: false,
-        inclusive: false,
-        algorithm: octocell_algorithm::OCTOCELL_AUTO,
-        return_shifts: true,
-        return_distances: false,
-        return_vectors: false,
-        n_threads: 0,
-        traversal: octocell_traversal::OCTOCELL_LEAF_PAIRS,
-        skin: 0.0,
-        leaf_divisions: 1,
-        ghosts: 0,
-        newton: false,
-        max_pairs: 0,
+        cutoff: o.cutoff,
+        full: o.full,
+        inclusive: o.inclusive,
+        algorithm: match o.algorithm {
+            Algorithm::Octree => octocell_algorithm::OCTOCELL_OCTREE,
+            Algorithm::Grid => octocell_algorithm::OCTOCELL_GRID,
+            Algorithm::BruteForce => octocell_algorithm::OCTOCELL_BRUTE_FORCE,
+            Algorithm::Auto => octocell_algorithm::OCTOCELL_AUTO,
+        },
+        return_shifts: o.return_shifts,
+        return_distances: o.return_distances,
+        return_vectors: o.return_vectors,
+        n_threads: o.n_threads as u32,
+        traversal: match o.traversal {
+            Traversal::LeafPairs => octocell_traversal::OCTOCELL_LEAF_PAIRS,
+            Traversal::PerParticle => octocell_traversal::OCTOCELL_PER_PARTICLE,
+        },
+        skin: o.skin,
+        leaf_divisions: o.leaf_divisions,
+        ghosts: o.ghosts,
+        newton: o.newton,
+        max_pairs: o.max_pairs.unwrap_or(0),
     }
 }
 

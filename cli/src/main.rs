@@ -83,11 +83,14 @@ fn main() -> ExitCode {
 }
 
 fn run(args: Args) -> Result<(), String> {
-    octocell::io::silence_chemfiles_warnings();
     let default = args.file.is_none();
     let path = args.file.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_SYSTEM));
-    let (points, mut simbox) =
-        octocell::io::read_system(&path, &args.format).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let read = octocell::io::read_system(&path, &args.format);
+    // chemfiles' warnings, as text, on stderr.
+    for warning in octocell::io::chemfiles_warnings() {
+        eprintln!("octocell: warning from chemfiles: {warning}");
+    }
+    let (points, mut simbox) = read.map_err(|e| format!("cannot read {}: {e}", path.display()))?;
     if let Some(pbc) = &args.pbc {
         simbox = SimulationBox::new(simbox.rows(), parse_pbc(pbc)?);
     }

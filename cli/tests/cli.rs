@@ -2,6 +2,8 @@
 //! force on the same points, and its refusals of bad input.
 
 use octocell::{neighbor_list, Algorithm, Options, SimulationBox};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -161,4 +163,19 @@ fn bad_input_is_refused_with_a_message() {
         assert!(!ok, "{args:?} should fail");
         assert!(stderr.contains(words), "{args:?}: {stderr}");
     }
+}
+
+#[test]
+fn a_file_chemfiles_cannot_parse_is_an_error_with_its_warnings_as_text() {
+    // Random bytes named .pdb: chemfiles reads no atom and warns about records that are no
+    // valid UTF-8 (its own callback panicked on them).
+    let path = scratch("random.pdb");
+    let mut rng = StdRng::seed_from_u64(7);
+    let bytes: Vec<u8> = (0..20_000).map(|_| rng.random()).collect();
+    std::fs::write(&path, bytes).unwrap();
+    let (ok, stdout, stderr) = octocell(&[path.to_str().unwrap(), "--cutoff", "2"]);
+    assert!(!ok, "{stdout}");
+    assert!(stderr.contains("no atom found in"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(stderr.contains("warning from chemfiles: PDB reader"), "{stderr}");
 }

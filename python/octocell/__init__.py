@@ -11,7 +11,9 @@ it there), or in the cargo target folder of the source tree this package sits in
 """
 
 import ctypes
+import numbers
 import os
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +39,7 @@ class _Options(ctypes.Structure):
         ("leaf_divisions", ctypes.c_uint32),
         ("ghosts", ctypes.c_size_t),
         ("newton", ctypes.c_bool),
+        ("max_pairs", ctypes.c_size_t),
     ]
 
 
@@ -90,6 +93,74 @@ _lib.octocell_rebuild_count.restype = ctypes.c_uint64
 _lib.octocell_last_error.restype = ctypes.c_char_p
 _lib.octocell_version.restype = ctypes.c_char_p
 
+_OUT_OF_MEMORY = 16
+_INTERNAL_ERROR = 12
+
+
+def _raise_status(status):
+    """The library's failure as a Python exception: MemoryError when the list could not be
+    allocated, RuntimeError for an internal error, ValueError for bad input."""
+    message = _lib.octocell_last_error().decode()
+    if status == _OUT_OF_MEMORY:
+        raise MemoryError(message)
+    if status == _INTERNAL_ERROR:
+        raise RuntimeError(message)
+    raise ValueError(message)
+
+
+def _count(value, name, *, minimum=0, maximum=2**64 - 1):
+    """An integer argument, checked: no bool, no float, within [minimum, maximum]."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    value = int(value)
+    if not minimum <= value <= maximum:
+        raise ValueError(f"{name} must be between {minimum} and {maximum}, got {value}")
+    return value
+
+
+def _threads(n_threads):
+    """n_threads: 0 or -1 (joblib's idiom) for all cores, else a positive count."""
+    n = _count(n_threads, "n_threads", minimum=-1, maximum=2**32 - 1)
+    return 0 if n == -1 else n
+
+
+def _real(value, name):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    return float(value)
+
+
+def _pbc(pbc):
+    """pbc: one bool for all axes, or three (bools, numpy bools, or the integers 0 and 1)."""
+    if pbc is None:
+        return np.zeros(3, dtype=bool)
+    flags = [pbc] * 3 if np.ndim(pbc) == 0 else list(np.asarray(pbc, dtype=object).ravel())
+    if np.ndim(pbc) > 1 or len(flags) != 3:
+        raise ValueError(f"pbc must be a bool or 3 bools, got {pbc!r}")
+    for f in flags:
+        if not (isinstance(f, (bool, np.bool_)) or (isinstance(f, numbers.Integral) and int(f) in (0, 1))):
+            raise ValueError(f"pbc must be a bool or 3 bools, got {pbc!r}")
+    return np.array([bool(f) for f in flags])
+
+
+class _LibraryList:
+    """One library list and the state behind it, freed when the last array viewing it goes."""
+
+    def __init__(self):
+        self.c = _List()
+
+    def __del__(self):
+        lib = globals().get("_lib")
+        if lib is not None:
+            lib.octocell_neighbor_list_free(ctypes.byref(self.c))
+
+    def view(self, pointer, ctype, shape):
+        """A numpy array over library memory that keeps this list alive."""
+        count = int(np.prod(shape))
+        buffer = (ctype * count).from_address(ctypes.addressof(pointer.contents))
+        buffer._owner = self
+        return np.frombuffer(buffer, dtype=np.dtype(ctype), count=count).reshape(shape)
+
 
 def library_version():
     """The version of the loaded liboctocell."""
@@ -104,15 +175,16 @@ def _system(atoms, positions, cell, pbc):
         positions, cell, pbc = atoms.get_positions(), np.asarray(atoms.get_cell()), atoms.get_pbc()
     if positions is None:
         raise ValueError("positions (or atoms) are required")
-    positions = np.ascontiguousarray(positions, dtype=np.float64)
+    # Aligned and C-contiguous float64: the library reads them as rows of three doubles.
+    positions = np.require(positions, dtype=np.float64, requirements=["C", "A"])
     if positions.ndim != 2 or positions.shape[1] != 3:
         raise ValueError(f"positions must be an N x 3 array, got shape {positions.shape}")
-    pbc = np.broadcast_to(np.asarray(False if pbc is None else pbc, dtype=bool), (3,)).copy()
+    pbc = _pbc(pbc)
     if cell is None:
         if pbc.any():
             raise ValueError("a periodic axis needs a cell")
         cell = np.zeros((3, 3))
-    cell = np.ascontiguousarray(cell, dtype=np.float64)
+    cell = np.require(cell, dtype=np.float64, requirements=["C", "A"])
     if cell.shape != (3, 3):
         raise ValueError(f"cell must be 3 x 3 (rows are cell vectors), got shape {cell.shape}")
     return positions, cell, pbc
@@ -129,47 +201,50 @@ class NeighborList:
     """
 
     def __init__(self, cutoff, full=True, inclusive=False, algorithm="auto", n_threads=0, traversal="leaf_pairs",
-                 skin=0.0, newton=False):
+                 skin=0.0, newton=False, max_pairs=None):
         """`skin` > 0 makes a Verlet list: candidates found at cutoff + skin are reused (and
         filtered at the cutoff, so every compute is exact) while the two largest displacements
         since they were found add up to at most the skin; `rebuilds` counts the searches.
-        `newton` applies to computes with ghosts (see `compute`)."""
+        `newton` applies to computes with ghosts (see `compute`). `n_threads`: 0 or -1 for all
+        cores. `max_pairs`: a compute that would return more pairs raises ValueError before
+        allocating past it (None: no bound; running out of memory raises MemoryError).
+
+        One object may be shared between threads: its computes take turns (a lock)."""
         if algorithm not in ALGORITHMS:
             raise ValueError(f"algorithm must be one of {sorted(ALGORITHMS)}, got {algorithm!r}")
         if traversal not in TRAVERSALS:
             raise ValueError(f"traversal must be one of {sorted(TRAVERSALS)}, got {traversal!r}")
-        self.cutoff = float(cutoff)
+        self.cutoff = _real(cutoff, "cutoff")  # its value is checked by the library
         self.full = bool(full)
         self.inclusive = bool(inclusive)
         self.algorithm = algorithm
         self.traversal = traversal
-        self.n_threads = int(n_threads)
-        self.skin = float(skin)
+        self.n_threads = _threads(n_threads)
+        self.skin = _real(skin, "skin")
         self.newton = bool(newton)
-        self._list = _List()
+        self.max_pairs = None if max_pairs is None else _count(max_pairs, "max_pairs", minimum=1)
+        self._lock = threading.Lock()
+        self._list = _LibraryList()
         self.cell_bytes = 0
         self.search_bytes = 0
 
     @property
     def rebuilds(self):
         """Searches run so far: one per compute without a skin, one per rebuild with one."""
-        return _lib.octocell_rebuild_count(ctypes.byref(self._list))
-
-    def __del__(self):
-        lib = globals().get("_lib")
-        if lib is not None and getattr(self, "_list", None) is not None:
-            lib.octocell_neighbor_list_free(ctypes.byref(self._list))
+        with self._lock:
+            return _lib.octocell_rebuild_count(ctypes.byref(self._list.c))
 
     def compute(self, points, box, periodic, quantities="ij", copy=True, ghosts=0):
         """Pairs of `points` (N x 3) in `box` (3 x 3 rows; ignored on open axes) periodic along
         `periodic` (bool or 3 bools). `quantities` picks from i, j, S (shifts), d (distances),
         D (vectors r_ij = x_j - x_i + S . box), returned in that order. With copy=False the d and
-        D arrays are views of library memory, valid until the next compute (i, j, S are always
-        converted to intp, as ASE returns them). `ghosts` > 0: the last `ghosts` points are
-        ghost atoms of a domain-decomposed code (periodic must be all False): no ghost-ghost
-        pair, owned-ghost pairs as (owned, ghost), all of them, or with `newton` only those
-        whose ghost lies above the owned point in (z, y, x) order. Raises ValueError with the
-        library's message on bad input."""
+        D arrays are views of library memory that keep it alive, and the next compute starts a
+        new library list (i, j, S are always converted to intp, as ASE returns them). `ghosts`
+        > 0: the last `ghosts` points are ghost atoms of a domain-decomposed code (periodic
+        must be all False): no ghost-ghost pair, owned-ghost pairs as (owned, ghost), all of
+        them, or with `newton` only those whose ghost lies above the owned point in (z, y, x)
+        order. Raises ValueError with the library's message on bad input, MemoryError when the
+        list cannot be allocated."""
         for q in quantities:
             if q not in "ijSdD":
                 raise ValueError(f"unknown quantity {q!r}: choose from 'i', 'j', 'S', 'd', 'D'")
@@ -181,50 +256,56 @@ class NeighborList:
         options.traversal = TRAVERSALS[self.traversal]
         options.n_threads = self.n_threads
         options.skin = self.skin
-        options.ghosts = int(ghosts)
+        options.ghosts = _count(ghosts, "ghosts", maximum=len(positions))
         options.newton = self.newton
+        options.max_pairs = self.max_pairs or 0
         options.return_shifts = "S" in quantities
         options.return_distances = "d" in quantities
         options.return_vectors = "D" in quantities
         pbc_c = (ctypes.c_bool * 3)(*[bool(p) for p in pbc])
-        status = _lib.octocell_neighbors(
-            positions.ctypes.data,
-            len(positions),
-            cell.ctypes.data,
-            pbc_c,
-            ctypes.byref(options),
-            ctypes.byref(self._list),
-        )
-        if status != 0:
-            raise ValueError(_lib.octocell_last_error().decode())
-        lst = self._list
-        n = lst.length
-        self.cell_bytes, self.search_bytes = lst.cell_bytes, lst.search_bytes
+        with self._lock:
+            owner = self._list
+            status = _lib.octocell_neighbors(
+                positions.ctypes.data,
+                len(positions),
+                cell.ctypes.data,
+                pbc_c,
+                ctypes.byref(options),
+                ctypes.byref(owner.c),
+            )
+            if status != 0:
+                _raise_status(status)
+            lst = owner.c
+            n = lst.length
+            self.cell_bytes, self.search_bytes = lst.cell_bytes, lst.search_bytes
 
-        def view(pointer, ctype, shape):
-            if n == 0:
-                return np.zeros(shape, dtype=np.dtype(ctype))
-            array = np.ctypeslib.as_array(pointer, shape=shape)
-            return array.copy() if copy else array
+            def view(pointer, ctype, shape):
+                if n == 0:
+                    return np.zeros(shape, dtype=np.dtype(ctype))
+                array = owner.view(pointer, ctype, shape)
+                return array if not copy or ctype not in (ctypes.c_double,) else array.copy()
 
-        out = []
-        pairs = view(lst.pairs, ctypes.c_uint32, (n, 2)) if ("i" in quantities or "j" in quantities) else None
-        for q in quantities:
-            if q == "i":
-                out.append(pairs[:, 0].astype(np.intp))
-            elif q == "j":
-                out.append(pairs[:, 1].astype(np.intp))
-            elif q == "S":
-                out.append(view(lst.shifts, ctypes.c_int32, (n, 3)).astype(np.intp))
-            elif q == "d":
-                out.append(view(lst.distances, ctypes.c_double, (n,)))
-            elif q == "D":
-                out.append(view(lst.vectors, ctypes.c_double, (n, 3)))
-        return tuple(out)
+            out = []
+            pairs = view(lst.pairs, ctypes.c_uint32, (n, 2)) if ("i" in quantities or "j" in quantities) else None
+            for q in quantities:
+                if q == "i":
+                    out.append(pairs[:, 0].astype(np.intp))
+                elif q == "j":
+                    out.append(pairs[:, 1].astype(np.intp))
+                elif q == "S":
+                    out.append(view(lst.shifts, ctypes.c_int32, (n, 3)).astype(np.intp))
+                elif q == "d":
+                    out.append(view(lst.distances, ctypes.c_double, (n,)))
+                elif q == "D":
+                    out.append(view(lst.vectors, ctypes.c_double, (n, 3)))
+            if not copy and n > 0 and ("d" in quantities or "D" in quantities):
+                # The views own this library list now: the next compute fills a new one.
+                self._list = _LibraryList()
+            return tuple(out)
 
 
 def neighbor_list(quantities, atoms=None, cutoff=None, *, positions=None, cell=None, pbc=None, full=True,
-                  inclusive=False, algorithm="auto", n_threads=0, traversal="leaf_pairs", sort=True):
+                  inclusive=False, algorithm="auto", n_threads=0, traversal="leaf_pairs", sort=True, max_pairs=None):
     """ASE's `neighbor_list(quantities, atoms, cutoff)` with octocell underneath.
 
     Takes ASE Atoms, or `positions` / `cell` (rows) / `pbc`. Quantities: i, j, d, D, S as in
@@ -235,7 +316,7 @@ def neighbor_list(quantities, atoms=None, cutoff=None, *, positions=None, cell=N
     positions, cell, pbc = _system(atoms, positions, cell, pbc)
     wanted = quantities + ("" if "i" in quantities else "i")
     nl = NeighborList(cutoff, full=full, inclusive=inclusive, algorithm=algorithm, n_threads=n_threads,
-                      traversal=traversal)
+                      traversal=traversal, max_pairs=max_pairs)
     result = dict(zip(wanted, nl.compute(positions, cell, pbc, wanted)))
     if sort:
         order = np.argsort(result["i"], kind="stable")

@@ -39,7 +39,8 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    octocell::io::silence_chemfiles_warnings();
+    // chemfiles' warnings are routed away from stderr (kept, at most 100, and never shown).
+    let _ = octocell::io::chemfiles_warnings();
     let mut scene = match Scene::load(&args.scene) {
         Ok(s) => s,
         Err(e) => {
