@@ -3,10 +3,16 @@
 # there: cmake (chemfiles' C++ core, the installable package), pkg-config, a C/C++ compiler,
 # valgrind (C tests), LAMMPS with Open MPI (reference lists, the fix external example), ASE, numpy and pytest (Python tests), matplotlib (plots of the examples and docs), and
 # the pinned cbindgen (header drift check).
+# `scripts/setup.sh main` installs only what the main job needs (cmake and a C++ compiler, to
+# build chemfiles' core for the command-line tool): a first run takes a minute or two.
 set -euo pipefail
 CBINDGEN_VERSION=0.29.4
 APT_PACKAGES=(cmake pkg-config gcc g++ valgrind python3 lammps liblammps-dev python3-lammps openmpi-bin libopenmpi-dev)
 PIP_PACKAGES=(numpy ase pytest matplotlib)
+if [ "${1:-}" = main ]; then
+    APT_PACKAGES=(cmake gcc g++)
+    PIP_PACKAGES=()
+fi
 
 need=()
 for p in "${APT_PACKAGES[@]}"; do
@@ -25,6 +31,6 @@ done
 if [ ${#missing[@]} -gt 0 ]; then
     python3 -m pip install -q --disable-pip-version-check "${missing[@]}"
 fi
-if [ "$(cbindgen --version 2>/dev/null)" != "cbindgen $CBINDGEN_VERSION" ]; then
+if [ "${1:-}" != main ] && [ "$(cbindgen --version 2>/dev/null)" != "cbindgen $CBINDGEN_VERSION" ]; then
     cargo install --locked cbindgen --version "$CBINDGEN_VERSION"
 fi
