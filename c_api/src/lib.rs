@@ -172,6 +172,20 @@ pub struct octocell_neighbor_list {
     pub opaque: *mut c_void,
 }
 
+impl octocell_neighbor_list {
+    /// A list before its first use, and after `octocell_neighbor_list_free`.
+    const ZEROED: Self = octocell_neighbor_list {
+        length: 0,
+        pairs: ptr::null(),
+        shifts: ptr::null(),
+        distances: ptr::null(),
+        vectors: ptr::null(),
+        cell_bytes: 0,
+        search_bytes: 0,
+        opaque: ptr::null_mut(),
+    };
+}
+
 thread_local! {
     static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
 }
@@ -569,16 +583,7 @@ pub unsafe extern "C" fn octocell_neighbor_list_free(list: *mut octocell_neighbo
             // so it is dropped once.
             drop(unsafe { Box::from_raw(list.opaque as *mut NeighborSearch) });
         }
-        *list = octocell_neighbor_list {
-            length: 0,
-            pairs: ptr::null(),
-            shifts: ptr::null(),
-            distances: ptr::null(),
-            vectors: ptr::null(),
-            cell_bytes: 0,
-            search_bytes: 0,
-            opaque: ptr::null_mut(),
-        };
+        *list = octocell_neighbor_list::ZEROED;
         octocell_status::OCTOCELL_OK
     });
 }
@@ -673,16 +678,7 @@ mod tests {
     fn the_shims_as_a_c_caller_drives_them() {
         let points = [0.0, 0.0, 0.0, 0.9, 0.0, 0.0, 2.9, 0.0, 0.0, 1.5, 1.5, 1.5];
         let rows = [3.0, 0.0, 0.0, 0.0, 3.0, 0.0, 0.0, 0.0, 3.0];
-        let mut list = octocell_neighbor_list {
-            length: 0,
-            pairs: ptr::null(),
-            shifts: ptr::null(),
-            distances: ptr::null(),
-            vectors: ptr::null(),
-            cell_bytes: 0,
-            search_bytes: 0,
-            opaque: ptr::null_mut(),
-        };
+        let mut list = octocell_neighbor_list::ZEROED;
         let mut options = octocell_options_default(1.2);
         let periodic = [2u8, 0xff, 1];
         // Bytes that are no Rust bool, written as a C caller may.

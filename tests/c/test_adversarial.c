@@ -14,18 +14,8 @@
 #include <time.h>
 
 #include "octocell.h"
+#include "check.h"
 
-static int failures = 0;
-static int checks = 0;
-
-#define CHECK(cond)                                                                      \
-    do {                                                                                 \
-        checks++;                                                                        \
-        if (!(cond)) {                                                                   \
-            failures++;                                                                  \
-            fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond);     \
-        }                                                                                \
-    } while (0)
 
 /* Writes a byte into a bool field, as a Fortran caller (.TRUE. = 0xFF) or a careless memset
  * does: through a char pointer, so that the C side itself reads no invalid bool. */
