@@ -43,7 +43,7 @@ def build():
 
 
 def tables(text):
-    """The CSV tables of examples/accuracy, by their '# name' headers."""
+    """The CSV tables of tools/src/bin/accuracy.rs, by their '# name' headers."""
     out, name, lines = {}, None, []
     for line in text.splitlines() + ["# end"]:
         if line.startswith("# "):
