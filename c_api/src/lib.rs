@@ -526,8 +526,8 @@ pub type octocell_pair_callback = Option<
 
 /// Calls `callback` for every pair closer than the cutoff without storing a list (both
 /// orientations when `options->full`), on the calling thread. Arguments as for
-/// `octocell_neighbors`; the `return_*`, `n_threads` and `skin` options are ignored (there is
-/// no state kept between calls). `user_data` is
+/// `octocell_neighbors`; the `return_*`, `n_threads`, `skin` and `max_pairs` options are
+/// ignored (there is no state kept between calls, and no list). `user_data` is
 /// passed through untouched. Returns OCTOCELL_OK (also when the callback stopped the search) or
 /// a failure status, in which case the callback was never called.
 #[no_mangle]
