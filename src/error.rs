@@ -69,7 +69,8 @@ pub enum Error {
     },
     /// More points than the 32-bit pair indices can address.
     TooManyPoints(usize),
-    /// The points span more leaves along one axis than the octree addresses (2^31).
+    /// The points (or the periodic box) span more leaves along one axis than the octree
+    /// addresses (2^31).
     ExtentTooLarge {
         /// Axis of the fractional coordinate.
         axis: usize,
@@ -190,9 +191,9 @@ impl fmt::Display for Error {
             }
             Error::ExtentTooLarge { axis, leaves, min_cutoff } => write!(
                 f,
-                "points span {leaves:e} leaves along axis {axis}, more than the 2^31 per axis that \
-                 the octree addresses (its depth is at most 31): raise the cutoff to at least \
-                 {min_cutoff:e}, or split the system"
+                "the system spans {leaves:.3e} leaves along axis {axis}, more than the 2^31 per \
+                 axis that the octree addresses (its depth is at most 31): raise the cutoff to at \
+                 least {min_cutoff:.3e}, or split the system"
             ),
             Error::FarOutsideBox { index, images } => {
                 write!(f, "point {index} lies {images:e} periods outside the periodic box")
