@@ -66,8 +66,10 @@ impl NeighborSearch {
     ///
     /// # Errors
     /// Non-finite coordinates, an invalid cutoff, a singular periodic box, too many points, a
-    /// dense grid over its cell limit: each a specific [`Error`]. On error the previous list is
-    /// left as it was.
+    /// dense grid over its cell limit: each a specific [`Error`], and the previous list is left
+    /// as it was. [`Error::OutOfMemory`] and [`Error::TooManyPairs`] (over
+    /// [`Options::max_pairs`]) are found while the list is being filled: they leave it empty,
+    /// and the next call works.
     ///
     /// ```
     /// use octocell::{Error, NeighborSearch, Options, SimulationBox};
