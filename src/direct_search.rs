@@ -71,7 +71,7 @@ impl DirectSearch {
         list: &mut NeighborList,
     ) -> Result<(), Error> {
         let form = self.prepare(points, simbox, options)?;
-        // Nothing can fail from here on: the list is overwritten.
+        // The input is valid: the list is overwritten (and left empty if it cannot be filled).
         self.neighborhoods.iter_mut().for_each(Neighborhood::reset_counts);
         list.buffers.reset(Wanted::of(options));
         let threads = thread_count(options, points.len());
@@ -105,7 +105,10 @@ impl DirectSearch {
             bin(false)?;
         }
         let cells = match options.algorithm {
-            Algorithm::Auto => return Ok(auto_form(&self.binning, options.traversal)),
+            Algorithm::Auto => match auto_cells(&self.binning) {
+                Some(cells) => cells,
+                None => return Ok(Form::BruteForce),
+            },
             Algorithm::BruteForce => return Ok(Form::BruteForce),
             Algorithm::Octree => Cells::Octree,
             Algorithm::Grid => Cells::Grid(grid_cells(&self.binning)?),
@@ -202,21 +205,18 @@ fn leaf_pairs<L: LeafSet, D: Destination>(
     (flow, vec_bytes(neighborhoods) + neighborhoods[0].bytes())
 }
 
-/// The rule of [`Algorithm::Auto`], on the binned input.
-fn auto_form(binning: &Binning, traversal: Traversal) -> Form {
+/// The rule of [`Algorithm::Auto`], on the binned input: the cells to search, or None for the
+/// brute force.
+fn auto_cells(binning: &Binning) -> Option<Cells> {
     let n = binning.wrapped.len() as f64;
     let basis = binning.basis();
     let images: f64 =
         (0..3).map(|k| if basis.periodic[k] { 2.0 * binning.reach[k] as f64 + 3.0 } else { 1.0 }).product();
     if n * n * images <= AUTO_BRUTE_FORCE_WORK {
-        return Form::BruteForce;
+        return None;
     }
-    let cells = match grid_cells(binning) {
+    Some(match grid_cells(binning) {
         Ok(cells) if cells as f64 <= AUTO_GRID_CELLS_PER_POINT * n => Cells::Grid(cells),
         _ => Cells::Octree,
-    };
-    match traversal {
-        Traversal::LeafPairs => Form::LeafPairs(cells),
-        Traversal::PerParticle => Form::PerParticle(cells),
-    }
+    })
 }

@@ -93,10 +93,7 @@ impl NeighborSearch {
             self.list.rebuilt = true;
             return Ok(&self.list);
         }
-        let direct = &mut self.direct;
-        let rebuilt =
-            self.verlet.update(points, simbox, options, |o, list| direct.search_into(points, simbox, o, list))?;
-        self.builds += rebuilt as u64;
+        let rebuilt = self.update_candidates(points, simbox, options)?;
         self.verlet.filter_into_list(points, options, rebuilt, &mut self.direct.parallel, &mut self.list)?;
         Ok(&self.list)
     }
@@ -153,14 +150,26 @@ impl NeighborSearch {
     {
         let mut sink = VisitorSink { full: options.full, visit };
         if options.skin != 0.0 {
-            let direct = &mut self.direct;
-            let rebuilt =
-                self.verlet.update(points, simbox, options, |o, list| direct.search_into(points, simbox, o, list))?;
-            self.builds += rebuilt as u64;
+            self.update_candidates(points, simbox, options)?;
             return Ok(self.verlet.filter(points, options, 0..self.verlet.len(), &mut sink));
         }
         let form = self.direct.prepare(points, simbox, options)?;
         self.builds += 1;
         Ok(self.direct.run(form, options, 1, &mut sink).0)
+    }
+
+    /// Brings the Verlet candidates up to date, searching at cutoff + skin when a build is
+    /// due. Returns whether it built.
+    fn update_candidates(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+    ) -> Result<bool, Error> {
+        let direct = &mut self.direct;
+        let rebuilt =
+            self.verlet.update(points, simbox, options, |o, list| direct.search_into(points, simbox, o, list))?;
+        self.builds += rebuilt as u64;
+        Ok(rebuilt)
     }
 }

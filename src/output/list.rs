@@ -72,10 +72,8 @@ pub(crate) struct PairBuffers {
     pub shifts: Vec<[i32; 3]>,
     pub distances: Vec<f64>,
     pub vectors: Vec<[f64; 3]>,
-    /// Most rows the buffers may hold (a full list stores two per pair).
-    limit: usize,
     /// Rows that fit without growing: the smallest capacity of a wanted column, at most
-    /// `limit`. The hot path compares the length with this one number.
+    /// `wanted.max_rows`. The hot path compares the length with this one number.
     room: usize,
     /// Why the last fill stopped early.
     pub failure: Option<Error>,
@@ -84,15 +82,13 @@ pub(crate) struct PairBuffers {
 impl PairBuffers {
     /// Empties the buffers for a new search; columns not wanted are freed.
     pub fn reset(&mut self, wanted: Wanted) {
-        let limit = wanted.max_rows;
         self.wanted = wanted;
         self.pairs.clear();
         for_column(&mut self.shifts, wanted.shifts);
         for_column(&mut self.distances, wanted.distances);
         for_column(&mut self.vectors, wanted.vectors);
-        self.limit = limit;
         self.failure = None;
-        self.room = self.capacity().min(limit);
+        self.room = self.capacity().min(wanted.max_rows);
     }
 
     /// Empties the buffers after a failed fill, keeping their allocations.
@@ -124,26 +120,35 @@ impl PairBuffers {
         8 + if w.shifts { 12 } else { 0 } + if w.distances { 8 } else { 0 } + if w.vectors { 24 } else { 0 }
     }
 
+    /// Reserves `additional` more rows in every wanted column (exactly, or doubling as
+    /// `Vec::push` would); false when an allocation fails.
+    fn try_reserve(&mut self, additional: usize, exact: bool) -> bool {
+        fn column<T>(v: &mut Vec<T>, wanted: bool, additional: usize, exact: bool) -> bool {
+            !wanted || if exact { v.try_reserve_exact(additional) } else { v.try_reserve(additional) }.is_ok()
+        }
+        let w = self.wanted;
+        column(&mut self.pairs, true, additional, exact)
+            && column(&mut self.shifts, w.shifts, additional, exact)
+            && column(&mut self.distances, w.distances, additional, exact)
+            && column(&mut self.vectors, w.vectors, additional, exact)
+    }
+
     /// Makes room for one more row as `Vec::push` would (doubling), without aborting: false
     /// with `failure` set when the limit is reached or the allocation fails.
     #[cold]
     #[inline(never)]
     fn grow(&mut self) -> bool {
-        let len = self.pairs.len();
-        if len >= self.limit {
-            self.failure = Some(Error::TooManyPairs { limit: self.limit });
+        let (len, limit) = (self.pairs.len(), self.wanted.max_rows);
+        if len >= limit {
+            self.failure = Some(Error::TooManyPairs { limit });
             return false;
         }
-        let grown = self.pairs.try_reserve(1).is_ok()
-            && (!self.wanted.shifts || self.shifts.try_reserve(1).is_ok())
-            && (!self.wanted.distances || self.distances.try_reserve(1).is_ok())
-            && (!self.wanted.vectors || self.vectors.try_reserve(1).is_ok());
-        if !grown {
+        if !self.try_reserve(1, false) {
             let pairs = 2 * len.max(2);
             self.failure = Some(Error::OutOfMemory { pairs, bytes: pairs.saturating_mul(self.row_bytes()) });
             return false;
         }
-        self.room = self.capacity().min(self.limit);
+        self.room = self.capacity().min(limit);
         true
     }
 
@@ -155,17 +160,11 @@ impl PairBuffers {
         }
         let total: usize = chunks.iter().map(|c| c.pairs.len()).sum();
         let rows = self.pairs.len() + total;
-        if rows > self.limit {
-            return Err(Error::TooManyPairs { limit: self.limit });
+        if rows > self.wanted.max_rows {
+            return Err(Error::TooManyPairs { limit: self.wanted.max_rows });
         }
-        let out_of_memory = Error::OutOfMemory { pairs: rows, bytes: rows.saturating_mul(self.row_bytes()) };
-        let w = self.wanted;
-        let reserved = self.pairs.try_reserve_exact(total).is_ok()
-            && (!w.shifts || self.shifts.try_reserve_exact(total).is_ok())
-            && (!w.distances || self.distances.try_reserve_exact(total).is_ok())
-            && (!w.vectors || self.vectors.try_reserve_exact(total).is_ok());
-        if !reserved {
-            return Err(out_of_memory);
+        if !self.try_reserve(total, true) {
+            return Err(Error::OutOfMemory { pairs: rows, bytes: rows.saturating_mul(self.row_bytes()) });
         }
         concat_column(&mut self.pairs, chunks, |c| &c.pairs);
         concat_column(&mut self.shifts, chunks, |c| &c.shifts);
