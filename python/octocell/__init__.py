@@ -283,7 +283,9 @@ class NeighborList:
                 if n == 0:
                     return np.zeros(shape, dtype=np.dtype(ctype))
                 array = owner.view(pointer, ctype, shape)
-                return array if not copy or ctype not in (ctypes.c_double,) else array.copy()
+                # i, j and S are converted to intp below (a copy anyway); d and D stay views
+                # only with copy=False.
+                return array.copy() if copy and ctype is ctypes.c_double else array
 
             out = []
             pairs = view(lst.pairs, ctypes.c_uint32, (n, 2)) if ("i" in quantities or "j" in quantities) else None
