@@ -32,7 +32,8 @@
 //! 4. `output/`: where the pairs go: the list and the visitor (`list.rs`), the ghost rule
 //!    (`ghosts.rs`), the Verlet candidates (`verlet.rs`), threads and chunks (`parallel.rs`).
 //! 5. `direct_search.rs` resolves AUTO once and runs one search; `neighbor_search.rs` is the
-//!    state a caller keeps. Beside them: `options.rs`, `error.rs`, `memory.rs`, `io.rs`.
+//!    state a caller keeps. Beside them: `options.rs`, `error.rs`, `memory.rs`, `io/` (structure files:
+//!    chemfiles, and octocell's own LAMMPS dump reader).
 //!
 //! The paper's algorithms, step by step:
 //!
