@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes data/droplet.xyz: the default system of the command-line tool.
+"""Writes cli/data/droplet.xyz: the demo system of the command-line tool (built into it).
 
 A Lennard-Jones liquid droplet (density 0.8442, 20,000 particles: fcc sites inside a sphere,
 jittered) at the centre of a periodic cube of side 1000, as extended XYZ. Deterministic."""
@@ -21,7 +21,7 @@ for i in range(-m, m + 1):
                 p = ((i + b[0]) * a, (j + b[1]) * a, (k + b[2]) * a)
                 sites.append((sum(c * c for c in p), p))
 sites.sort()
-out = sys.argv[1] if len(sys.argv) > 1 else "data/droplet.xyz"
+out = sys.argv[1] if len(sys.argv) > 1 else "cli/data/droplet.xyz"
 with open(out, "w") as f:
     f.write(f"{N}\n")
     f.write(f'Lattice="{BOX} 0 0 0 {BOX} 0 0 0 {BOX}" Properties=species:S:1:pos:R:3 pbc="T T T"\n')
