@@ -74,4 +74,4 @@ cargo run --release --quiet --example md -- droplet --n 1000 --steps 200
 cargo run --release --quiet -p octocell-sph -- examples/sph/scenes/free_fall.toml --out "$(mktemp -d)" --no-plot
 
 step "command-line tool on the default system"
-cargo run --release --quiet -p octocell-cli -- --repeat 1
+cargo run --release --quiet -p octocell-cli -- --demo
