@@ -2,12 +2,13 @@
 # Installs what building and testing octocell needs on a fresh Debian machine, skipping what is
 # there: cmake (chemfiles' C++ core, the installable package), pkg-config, a C/C++ compiler,
 # valgrind (C tests), LAMMPS with Open MPI (reference lists, the fix external example), ASE, numpy and pytest (Python tests), matplotlib (plots of the examples and docs), and
-# the pinned cbindgen (header drift check).
+# the pinned cbindgen (header drift check), MPICH (the LAMMPS wheel of lammps_plugin/run.sh, which
+# installs that wheel into a venv of its own).
 # `scripts/setup.sh main` installs only what the main job needs (cmake and a C++ compiler, to
 # build chemfiles' core for the command-line tool): a first run takes a minute or two.
 set -euo pipefail
 CBINDGEN_VERSION=0.29.4
-APT_PACKAGES=(cmake pkg-config gcc g++ valgrind python3 lammps liblammps-dev python3-lammps openmpi-bin libopenmpi-dev)
+APT_PACKAGES=(cmake pkg-config gcc g++ valgrind python3 lammps liblammps-dev python3-lammps openmpi-bin libopenmpi-dev mpich libmpich-dev)
 PIP_PACKAGES=(numpy ase pytest matplotlib)
 if [ "${1:-}" = main ]; then
     APT_PACKAGES=(cmake gcc g++)
