@@ -4,7 +4,7 @@
 For 1 and 2 MPI ranks, newton on and off, an orthogonal and a triclinic box, and shifted
 energies or tail corrections, it runs inputs/in.check (2,048 atoms of two types, 100 steps)
 with both pair styles and requires at every step the energy and the pressure within 1e-10
-relative, and at steps 0 and 100 every force within 1e-10 of the rms force.
+relative, and every force within 1e-10 of the step's rms force.
 
     check.py LMP PLUGIN [MPIEXEC]
 """
@@ -56,8 +56,9 @@ with tempfile.TemporaryDirectory() as tmp:
         assert thermo.shape == (101, 4) and (thermo[:, 0] == ref_thermo[:, 0]).all()
         energy = np.max(np.abs(thermo[:, 1] - ref_thermo[:, 1]) / np.abs(ref_thermo[:, 1]))
         press = np.max(np.abs(thermo[:, 2] - ref_thermo[:, 2]) / np.abs(ref_thermo[:, 2]))
+        assert sorted(forces) == sorted(ref_forces) == list(range(101))
         force = max(
-            np.max(np.abs(forces[s] - ref_forces[s])) / np.sqrt(np.mean(ref_forces[s] ** 2)) for s in (0, 100)
+            np.max(np.abs(forces[s] - ref_forces[s])) / np.sqrt(np.mean(ref_forces[s] ** 2)) for s in ref_forces
         )
         bad = max(energy, press, force) > TOLERANCE
         failures += bad
