@@ -54,7 +54,7 @@ struct Args {
     /// Threads: 0 = all cores.
     #[arg(long, default_value_t = 0)]
     threads: usize,
-    /// Frames to search: "all", one frame ("3"), or a range "start:end[:step]" (end excluded,
+    /// Frames to search: "all", one frame ("3"), or a range "start:end" or "start:end:step" (end excluded,
     /// either end may be left out). The first frame by default.
     #[arg(long, default_value = "0")]
     frames: String,
