@@ -296,20 +296,15 @@ fn run(args: Args) -> Result<(), String> {
         }
     }
     report.bar.finish_and_clear();
+    let table = std::iter::once(SUMMARY_HEADER.to_string())
+        .chain(rows.iter().map(FrameRow::csv))
+        .map(|line| line + "\n")
+        .collect::<String>();
     if summary_to_stdout {
-        let mut out = std::io::stdout().lock();
-        let text: String = std::iter::once(SUMMARY_HEADER.to_string())
-            .chain(rows.iter().map(FrameRow::csv))
-            .collect::<Vec<_>>()
-            .join("\n");
-        writeln!(out, "{text}").map_err(output::stdout_error)?;
+        std::io::stdout().lock().write_all(table.as_bytes()).map_err(output::stdout_error)?;
     }
     if let Some(staged) = &mut summary {
-        let text: String = std::iter::once(SUMMARY_HEADER.to_string())
-            .chain(rows.iter().map(FrameRow::csv))
-            .collect::<Vec<_>>()
-            .join("\n");
-        staged.write_all(format!("{text}\n").as_bytes())?;
+        staged.write_all(table.as_bytes())?;
     }
     // Every output is complete: only now do the files take their names.
     if let Some(outputs) = outputs {
