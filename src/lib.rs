@@ -75,7 +75,7 @@ pub use cells::grid::GRID_CELL_LIMIT;
 pub use error::{Error, MAX_CUTOFF, MIN_CUTOFF, SINGULAR_BOX_TOLERANCE};
 pub use geometry::simulation_box::SimulationBox;
 pub use neighbor_search::NeighborSearch;
-pub use options::{Algorithm, Options, Traversal};
+pub use options::{Algorithm, Layout, Options, Traversal};
 pub use output::ghosts::ghost_is_above;
 pub use output::list::{NeighborList, Pair};
 

@@ -5,6 +5,7 @@ use crate::direct_search::DirectSearch;
 use crate::error::Error;
 use crate::geometry::simulation_box::SimulationBox;
 use crate::options::Options;
+use crate::output::layout::arrange;
 use crate::output::list::{NeighborList, Pair, VisitorSink};
 use crate::output::verlet::Verlet;
 use std::ops::ControlFlow;
@@ -86,15 +87,28 @@ impl NeighborSearch {
         simbox: &SimulationBox,
         options: &Options,
     ) -> Result<&NeighborList, Error> {
-        if options.skin == 0.0 {
+        let filled = if options.skin == 0.0 {
             self.verlet = Verlet::default();
-            self.direct.search_into(points, simbox, options, &mut self.list)?;
-            self.builds += 1;
-            self.list.rebuilt = true;
-            return Ok(&self.list);
+            let filled = self.direct.search_into(points, simbox, options, &mut self.list);
+            if filled.is_ok() {
+                self.builds += 1;
+                self.list.rebuilt = true;
+            }
+            filled
+        } else {
+            self.update_candidates(points, simbox, options).and_then(|rebuilt| {
+                self.verlet.filter_into_list(points, options, rebuilt, &mut self.direct.parallel, &mut self.list)
+            })
+        };
+        if let Err(error) = filled {
+            if matches!(error, Error::TooManyPairs { .. } | Error::OutOfMemory { .. }) {
+                // The rows were emptied while being filled: so is the per-atom form.
+                self.list.offsets.clear();
+                self.list.neighbors.clear();
+            }
+            return Err(error);
         }
-        let rebuilt = self.update_candidates(points, simbox, options)?;
-        self.verlet.filter_into_list(points, options, rebuilt, &mut self.direct.parallel, &mut self.list)?;
+        arrange(&mut self.list, options.layout, points.len(), options.return_shifts)?;
         Ok(&self.list)
     }
 

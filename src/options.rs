@@ -59,6 +59,31 @@ pub enum Traversal {
     PerParticle,
 }
 
+/// How the rows of a list are laid out.
+///
+/// ```
+/// use octocell::{neighbor_list, Layout, Options, SimulationBox};
+/// let points = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+/// let o = Options { full: true, layout: Layout::PerAtom, ..Options::new(1.2) };
+/// let list = neighbor_list(&points, &SimulationBox::open(), &o).unwrap();
+/// assert_eq!(list.offsets().unwrap(), &[0, 2, 3, 4]);
+/// assert_eq!(list.neighbors().unwrap(), &[1, 2, 0, 0]);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[non_exhaustive]
+pub enum Layout {
+    /// Pairs (i, j) in the order the search found them: the fastest (default).
+    #[default]
+    Pairs,
+    /// Pairs sorted by i, then j, then the shift S (lexicographically): the order of vesin's
+    /// `sorted=True` and of ASE's output within each i.
+    SortedPairs,
+    /// Per atom, LAMMPS's `numneigh` / `firstneigh` shape: the rows of `SortedPairs` without
+    /// their i column. The neighbours of point i are rows `offsets[i]..offsets[i + 1]` of
+    /// [`neighbors`](crate::NeighborList::neighbors) and of the other columns.
+    PerAtom,
+}
+
 /// Options of a search. Start from [`Options::new`].
 ///
 /// ```
@@ -117,6 +142,9 @@ pub struct Options {
     /// None: no bound but memory; running out of it is
     /// [`Error::OutOfMemory`](crate::Error::OutOfMemory), never an abort.
     pub max_pairs: Option<usize>,
+    /// How the rows are laid out (default [`Layout::Pairs`], in search order). Sorting costs
+    /// a counting sort by i and a sort of each atom's row; the visitor ignores it.
+    pub layout: Layout,
 }
 
 impl Options {
@@ -143,6 +171,7 @@ impl Options {
             ghosts: 0,
             newton: false,
             max_pairs: None,
+            layout: Layout::Pairs,
         }
     }
 }

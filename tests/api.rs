@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use octocell::{neighbor_list, Algorithm, Error, NeighborSearch, Options, SimulationBox, Traversal};
+use octocell::{neighbor_list, Algorithm, Error, Layout, NeighborSearch, Options, SimulationBox, Traversal};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::ops::ControlFlow;
@@ -199,4 +199,61 @@ fn leaf_divisions_give_the_same_pairs_with_fewer_tests() {
     }
     let err = neighbor_list(&[[0.0; 3]], &SimulationBox::open(), &Options { leaf_divisions: 0, ..Options::new(1.0) });
     assert_eq!(err.unwrap_err(), Error::InvalidLeafDivisions(0));
+}
+
+/// The sorted and per-atom layouts hold the rows of the pair layout, in (i, j, S) order, with
+/// their columns: half and full lists, a triclinic box with self-images, a Verlet skin kept
+/// over moves, ghosts, and a list reused from one layout to the next.
+#[test]
+fn sorted_and_per_atom_layouts_are_the_pairs_in_order() {
+    let n = 300;
+    let mut points = random_points(n, 6.0, 21);
+    let simbox = SimulationBox::new([[6.0, 0.0, 0.0], [1.0, 5.0, 0.0], [0.5, -0.3, 6.5]], [true, true, false]);
+    let mut search = NeighborSearch::new();
+    for step in 0..6 {
+        for (full, skin, ghosts) in [(false, 0.0, 0), (true, 0.0, 0), (false, 0.3, 0), (true, 0.0, 40)] {
+            let (simbox, cutoff) = if ghosts > 0 { (SimulationBox::open(), 1.5) } else { (simbox, 2.6) };
+            let base =
+                Options { full, skin, ghosts, return_distances: true, return_vectors: true, ..Options::new(cutoff) };
+            let pairs = neighbor_list(&points, &simbox, &base).unwrap();
+            let mut want: Vec<_> = (0..pairs.len())
+                .map(|r| {
+                    let [i, j] = pairs.pairs()[r];
+                    (i, j, pairs.shifts().unwrap()[r], pairs.distances().unwrap()[r], pairs.vectors().unwrap()[r])
+                })
+                .collect();
+            want.sort_by_key(|w| (w.0, w.1, w.2));
+            for layout in [Layout::SortedPairs, Layout::PerAtom] {
+                let list = search.compute(&points, &simbox, &Options { layout, ..base }).unwrap();
+                assert_eq!((list.len(), list.layout()), (want.len(), layout));
+                let rows: Vec<u32> = match list.offsets() {
+                    Some(offsets) => {
+                        assert!(list.pairs().is_empty() && offsets.len() == n + 1 && offsets[n] == want.len());
+                        (0..n).flat_map(|i| (offsets[i]..offsets[i + 1]).map(move |_| i as u32)).collect()
+                    }
+                    None => list.pairs().iter().map(|p| p[0]).collect(),
+                };
+                for (r, w) in want.iter().enumerate() {
+                    let j = list.neighbors().map_or_else(|| list.pairs()[r][1], |nb| nb[r]);
+                    let got = (
+                        rows[r],
+                        j,
+                        list.shifts().unwrap()[r],
+                        list.distances().unwrap()[r],
+                        list.vectors().unwrap()[r],
+                    );
+                    assert_eq!(got, *w, "step {step}, {layout:?}, full {full}, skin {skin}, ghosts {ghosts}, row {r}");
+                }
+            }
+            // Sorted without shifts asked: the order is the same, the column absent.
+            let list = search
+                .compute(&points, &simbox, &Options { layout: Layout::SortedPairs, return_shifts: false, ..base })
+                .unwrap();
+            assert!(list.shifts().is_none());
+            assert!(list.pairs().iter().zip(&want).all(|(p, w)| (p[0], p[1]) == (w.0, w.1)));
+        }
+        for p in points.iter_mut() {
+            p[0] += 0.02;
+        }
+    }
 }

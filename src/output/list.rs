@@ -2,7 +2,8 @@
 
 use crate::error::Error;
 use crate::memory::vec_bytes;
-use crate::options::{Algorithm, Options};
+use crate::options::{Algorithm, Layout, Options};
+use crate::output::layout::SortScratch;
 use crate::search::PairSink;
 use rayon::prelude::*;
 use std::ops::ControlFlow;
@@ -54,7 +55,8 @@ impl Wanted {
     pub fn of(options: &Options) -> Self {
         Wanted {
             full: options.full,
-            shifts: options.return_shifts,
+            // A sorted layout orders by the shift: stored for the sort, dropped after it.
+            shifts: options.return_shifts || options.layout != Layout::Pairs,
             distances: options.return_distances,
             vectors: options.return_vectors,
             max_rows: options.max_pairs.unwrap_or(usize::MAX),
@@ -338,6 +340,13 @@ pub struct NeighborList {
     pub(crate) rebuilt: bool,
     pub(crate) distance_tests: u64,
     pub(crate) leaf_visits: u64,
+    pub(crate) layout: Layout,
+    /// `Layout::PerAtom`: n_points + 1 row offsets; empty otherwise.
+    pub(crate) offsets: Vec<usize>,
+    /// `Layout::PerAtom`: the j of each row; empty otherwise.
+    pub(crate) neighbors: Vec<u32>,
+    /// Scratch of the sorted layouts, kept between calls.
+    pub(crate) sort: SortScratch,
 }
 
 impl NeighborList {
@@ -347,7 +356,7 @@ impl NeighborList {
     /// assert_eq!(octocell::NeighborList::default().len(), 0);
     /// ```
     pub fn len(&self) -> usize {
-        self.buffers.pairs.len()
+        self.buffers.pairs.len().max(self.neighbors.len())
     }
 
     /// Whether the list holds no pair.
@@ -356,10 +365,11 @@ impl NeighborList {
     /// assert!(octocell::NeighborList::default().is_empty());
     /// ```
     pub fn is_empty(&self) -> bool {
-        self.buffers.pairs.is_empty()
+        self.len() == 0
     }
 
-    /// The pairs (i, j).
+    /// The pairs (i, j); empty in the [`Layout::PerAtom`] layout, which has
+    /// [`offsets`](Self::offsets) and [`neighbors`](Self::neighbors) instead.
     ///
     /// ```
     /// # use octocell::*;
@@ -369,6 +379,42 @@ impl NeighborList {
     /// ```
     pub fn pairs(&self) -> &[[u32; 2]] {
         &self.buffers.pairs
+    }
+
+    /// The layout of the rows.
+    ///
+    /// ```
+    /// assert_eq!(octocell::NeighborList::default().layout(), octocell::Layout::Pairs);
+    /// ```
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    /// [`Layout::PerAtom`]: n_points + 1 offsets, the rows of point i being
+    /// `offsets[i]..offsets[i + 1]` (LAMMPS's `numneigh[i]` is their difference). None in
+    /// the other layouts.
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let o = Options { layout: Layout::PerAtom, ..Options::new(1.0) };
+    /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0]], &SimulationBox::open(), &o).unwrap();
+    /// assert_eq!(list.offsets().unwrap(), &[0, 1, 1]); // the half list holds 0-1 once, under 0
+    /// ```
+    pub fn offsets(&self) -> Option<&[usize]> {
+        (self.layout == Layout::PerAtom).then_some(&self.offsets[..])
+    }
+
+    /// [`Layout::PerAtom`]: the neighbour j of each row (LAMMPS's `firstneigh[i]` is
+    /// `&neighbors[offsets[i]]`). None in the other layouts.
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let o = Options { layout: Layout::PerAtom, ..Options::new(1.0) };
+    /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0]], &SimulationBox::open(), &o).unwrap();
+    /// assert_eq!(list.neighbors().unwrap(), &[1]);
+    /// ```
+    pub fn neighbors(&self) -> Option<&[u32]> {
+        (self.layout == Layout::PerAtom).then_some(&self.neighbors[..])
     }
 
     /// The shift S of each pair, if asked for.
@@ -447,7 +493,7 @@ impl NeighborList {
     /// assert!(list.output_bytes() >= 8 + 12);
     /// ```
     pub fn output_bytes(&self) -> usize {
-        self.buffers.bytes()
+        self.buffers.bytes() + vec_bytes(&self.offsets) + vec_bytes(&self.neighbors) + self.sort.bytes()
     }
 
     /// The algorithm that ran (what AUTO resolved to).

@@ -1,8 +1,9 @@
 //! Layer 4, output: where the pairs go. The neighbour list, the visitor, the ghost rule of
-//! domain-decomposed codes, the Verlet candidates kept between calls, and the threads that
+//! domain-decomposed codes, the sorted and per-atom layouts, the Verlet candidates kept between calls, and the threads that
 //! fill a list in parallel chunks.
 
 pub(crate) mod ghosts;
+pub(crate) mod layout;
 pub(crate) mod list;
 pub(crate) mod parallel;
 pub(crate) mod verlet;

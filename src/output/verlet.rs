@@ -11,8 +11,9 @@ use crate::error::{Error, MAX_CUTOFF};
 use crate::geometry::binning::{squared_limit, validate};
 use crate::geometry::simulation_box::{Basis, SimulationBox};
 use crate::memory::vec_bytes;
-use crate::options::Options;
+use crate::options::{Layout, Options};
 use crate::output::ghosts::{validate_ghosts, GhostRule};
+use crate::output::layout::arrange;
 use crate::output::list::{NeighborList, PairBuffers, Wanted};
 use crate::output::parallel::{candidate_chunks, thread_count, Parallel, CANDIDATES_PER_CHUNK};
 use crate::search::{hit_mask, norm2, pair_vector, PairSink, BLOCK};
@@ -68,7 +69,14 @@ impl Verlet {
         if !self.needs_rebuild(points, simbox, options) {
             return Ok(false);
         }
-        let built = build(&Self::build_options(options, simbox), &mut self.candidates);
+        let build_options = Self::build_options(options, simbox);
+        let built = build(&build_options, &mut self.candidates).and_then(|()| {
+            // Half candidates in (i, j, S) order give a filtered list in that order: a sorted
+            // layout then costs a check, not a sort, between builds.
+            let layout = if options.full { Layout::Pairs } else { options.layout };
+            let sorted = if layout == Layout::Pairs { Layout::Pairs } else { Layout::SortedPairs };
+            arrange(&mut self.candidates, sorted, points.len(), build_options.return_shifts)
+        });
         if built.is_err() {
             self.clear();
         }
@@ -152,6 +160,7 @@ impl Verlet {
             skin: 0.0,
             newton: false,
             max_pairs: None,
+            layout: Layout::Pairs,
             ..*options
         }
     }
