@@ -14,20 +14,46 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 find_program(CARGO cargo HINTS "$ENV{HOME}/.cargo/bin" REQUIRED)
-set(OCTOCELL_CARGO_TARGET_DIR "${CMAKE_BINARY_DIR}/cargo" CACHE PATH "cargo's target directory")
+# Cargo's own target folder by default, so that a `cargo build --release -p octocell-c` done
+# before (or after) is the same build, not a second one.
+if(DEFINED ENV{CARGO_TARGET_DIR})
+    set(_default_target "$ENV{CARGO_TARGET_DIR}")
+else()
+    set(_default_target "${CMAKE_CURRENT_SOURCE_DIR}/target")
+endif()
+set(OCTOCELL_CARGO_TARGET_DIR "${_default_target}" CACHE PATH "cargo's target directory")
 set(built "${OCTOCELL_CARGO_TARGET_DIR}/release")
+set(shared_name "${CMAKE_SHARED_LIBRARY_PREFIX}octocell${CMAKE_SHARED_LIBRARY_SUFFIX}")
+set(static_name "${CMAKE_STATIC_LIBRARY_PREFIX}octocell${CMAKE_STATIC_LIBRARY_SUFFIX}")
 # cargo decides what to rebuild, so it runs on every build.
 add_custom_target(octocell_cargo ALL
     COMMAND "${CARGO}" build --release --locked -p octocell-c --target-dir "${OCTOCELL_CARGO_TARGET_DIR}"
     WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
-    BYPRODUCTS "${built}/liboctocell.so" "${built}/liboctocell.a"
+    BYPRODUCTS "${built}/${shared_name}" "${built}/${static_name}"
     COMMENT "cargo build --release -p octocell-c"
     USES_TERMINAL)
 
-# The shared library has no soname (cargo's cdylib): programs record `liboctocell.so`, and the
-# package version (octocellConfigVersion.cmake, octocell.pc) says which ABI it is.
-install(FILES "${built}/liboctocell.so" DESTINATION "${CMAKE_INSTALL_LIBDIR}")
-install(FILES "${built}/liboctocell.a" DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+# The soname follows the ABI (c_api/build.rs): liboctocell.so.0.MINOR before 1.0, then
+# liboctocell.so.MAJOR. Installed as the usual chain: liboctocell.so -> soname -> the file.
+if(PROJECT_VERSION_MAJOR EQUAL 0)
+    set(OCTOCELL_SOVERSION "0.${PROJECT_VERSION_MINOR}")
+else()
+    set(OCTOCELL_SOVERSION "${PROJECT_VERSION_MAJOR}")
+endif()
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
+    set(OCTOCELL_SONAME "${shared_name}.${OCTOCELL_SOVERSION}")
+    set(OCTOCELL_SHARED_FILE "${shared_name}.${PROJECT_VERSION}")
+    install(FILES "${built}/${shared_name}" DESTINATION "${CMAKE_INSTALL_LIBDIR}" RENAME "${OCTOCELL_SHARED_FILE}")
+    install(CODE "
+        set(dir \"\$ENV{DESTDIR}${CMAKE_INSTALL_FULL_LIBDIR}\")
+        execute_process(COMMAND \"${CMAKE_COMMAND}\" -E create_symlink ${OCTOCELL_SHARED_FILE} \"\${dir}/${OCTOCELL_SONAME}\")
+        execute_process(COMMAND \"${CMAKE_COMMAND}\" -E create_symlink ${OCTOCELL_SONAME} \"\${dir}/${shared_name}\")")
+else()
+    set(OCTOCELL_SONAME "${shared_name}")
+    set(OCTOCELL_SHARED_FILE "${shared_name}")
+    install(FILES "${built}/${shared_name}" DESTINATION "${CMAKE_INSTALL_LIBDIR}")
+endif()
+install(FILES "${built}/${static_name}" DESTINATION "${CMAKE_INSTALL_LIBDIR}")
 install(FILES include/octocell.h DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}")
 
 # What a static link needs besides liboctocell.a (Rust's standard library on Linux).

@@ -7,6 +7,41 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+/* OCTOCELL_API marks the library's functions: imported from the DLL on Windows (define
+ * OCTOCELL_STATIC when linking liboctocell statically there), default visibility elsewhere,
+ * so that a program built with -fvisibility=hidden still sees them. */
+#ifndef OCTOCELL_API
+#  if defined(_WIN32) && !defined(OCTOCELL_STATIC)
+#    define OCTOCELL_API __declspec(dllimport)
+#  elif defined(__GNUC__) || defined(__clang__)
+#    define OCTOCELL_API __attribute__((visibility("default")))
+#  else
+#    define OCTOCELL_API
+#  endif
+#endif
+
+/* The version of this header, "MAJOR.MINOR.PATCH": compare it with octocell_version() to
+ * detect a program running against another library than the one it was compiled with. */
+#define OCTOCELL_STRINGIFY_(x) #x
+#define OCTOCELL_STRINGIFY(x) OCTOCELL_STRINGIFY_(x)
+#define OCTOCELL_VERSION_STRING \
+  OCTOCELL_STRINGIFY(OCTOCELL_VERSION_MAJOR) "." OCTOCELL_STRINGIFY(OCTOCELL_VERSION_MINOR) "." \
+  OCTOCELL_STRINGIFY(OCTOCELL_VERSION_PATCH)
+
+/**
+ * Major version of this header (the `major` of `octocell_version()`).
+ */
+#define OCTOCELL_VERSION_MAJOR 0
+
+/**
+ * Minor version of this header.
+ */
+#define OCTOCELL_VERSION_MINOR 2
+
+/**
+ * Patch version of this header.
+ */
+#define OCTOCELL_VERSION_PATCH 0
 
 /**
  * Which search runs. All return the same pairs.
@@ -44,6 +79,28 @@ typedef enum octocell_traversal {
    */
   OCTOCELL_PER_PARTICLE = 1,
 } octocell_traversal;
+
+/**
+ * How the rows of a list are laid out.
+ */
+typedef enum octocell_layout {
+  /**
+   * Pairs (i, j) in the order the search found them: the fastest (default).
+   */
+  OCTOCELL_PAIRS = 0,
+  /**
+   * Pairs sorted by i, then j, then the shift S (lexicographically), as vesin's
+   * `sorted=True`.
+   */
+  OCTOCELL_SORTED_PAIRS = 1,
+  /**
+   * Per atom, LAMMPS's `numneigh` / `firstneigh` shape: `offsets` (n_points + 1 values)
+   * and `neighbors` (the j of each row) instead of `pairs`, rows sorted as
+   * OCTOCELL_SORTED_PAIRS. The neighbours of point i are rows `offsets[i]` to
+   * `offsets[i + 1] - 1` of `neighbors`, `shifts`, `distances` and `vectors`.
+   */
+  OCTOCELL_PER_ATOM = 2,
+} octocell_layout;
 
 /**
  * Result of every fallible call. `OCTOCELL_OK` is 0; each failure kind has its own code and
@@ -127,10 +184,12 @@ typedef enum octocell_status {
 } octocell_status;
 
 /**
- * Options of a search. Always start from `octocell_options_default(cutoff)`: fields may be
- * added at the end in later versions. The `bool` fields are read as bytes: any non-zero byte
- * is true (Fortran's `.TRUE.`, 0xFF, too); an enumeration field outside its values is
- * OCTOCELL_INVALID_OPTION.
+ * Options of a search. Start from `octocell_options_default(cutoff)`, or, in code that may
+ * run against a later library of the same soname, `octocell_options_init(&options,
+ * sizeof(options), cutoff)`. Later versions add fields after `struct_size` only, and read
+ * only the fields that `struct_size` covers. The `bool` fields are read as bytes: any
+ * non-zero byte is true (Fortran's `.TRUE.`, 0xFF, too); an enumeration field outside its
+ * values is OCTOCELL_INVALID_OPTION.
  */
 typedef struct octocell_options {
   /**
@@ -208,6 +267,17 @@ typedef struct octocell_options {
    * OCTOCELL_TOO_MANY_PAIRS before allocating past it (LAMMPS's `neigh_modify one/page`).
    */
   size_t max_pairs;
+  /**
+   * Default OCTOCELL_PAIRS (search order).
+   */
+  enum octocell_layout layout;
+  /**
+   * `sizeof(octocell_options)` of the header the caller was compiled with, set by
+   * `octocell_options_default` and `octocell_options_init`. A value this library does not
+   * know (0 from a zeroed struct, or the size of a later version's struct) is
+   * OCTOCELL_INVALID_OPTION.
+   */
+  size_t struct_size;
 } octocell_options;
 
 /**
@@ -237,6 +307,14 @@ typedef struct octocell_neighbor_list {
    * 3 * length vectors r_ij, or NULL if not requested.
    */
   const double *vectors;
+  /**
+   * OCTOCELL_PER_ATOM: n_points + 1 row offsets (`pairs` is then NULL); NULL otherwise.
+   */
+  const size_t *offsets;
+  /**
+   * OCTOCELL_PER_ATOM: the neighbour j of each of the `length` rows; NULL otherwise.
+   */
+  const uint32_t *neighbors;
   /**
    * Peak bytes of the part of the search that follows space (tree nodes, leaf tables or
    * grid cells), counted from the allocations.
@@ -273,7 +351,19 @@ extern "C" {
  * only, all cores, leaf-pair traversal. Never fails (a bad cutoff is reported by
  * `octocell_neighbors`).
  */
-struct octocell_options octocell_options_default(double cutoff);
+OCTOCELL_API struct octocell_options octocell_options_default(double cutoff);
+
+/**
+ * Writes the default options for `cutoff` into the `size` bytes at `options` (pass
+ * `sizeof(octocell_options)`) and sets `struct_size` to `size`. The form to use in code that
+ * may run against a later library of the same soname: the library writes only the fields
+ * the caller's struct has. Returns OCTOCELL_NULL_POINTER for NULL and
+ * OCTOCELL_INVALID_OPTION for a size this library does not know (nothing is written then).
+ */
+OCTOCELL_API
+enum octocell_status octocell_options_init(struct octocell_options *options,
+                                           size_t size,
+                                           double cutoff);
 
 /**
  * Finds every pair closer than `options->cutoff`.
@@ -293,6 +383,7 @@ struct octocell_options octocell_options_default(double cutoff);
  * arrays of `list`; the caller must not free them. Calls on different lists may run at the
  * same time on different threads; calls on one list may not.
  */
+OCTOCELL_API
 enum octocell_status octocell_neighbors(const double *points,
                                         size_t n_points,
                                         const double *box,
@@ -305,7 +396,7 @@ enum octocell_status octocell_neighbors(const double *points,
  * `octocell_neighbors` call without a skin, one per rebuild of the Verlet candidates with one.
  * 0 for NULL or a zeroed list.
  */
-uint64_t octocell_rebuild_count(const struct octocell_neighbor_list *list);
+OCTOCELL_API uint64_t octocell_rebuild_count(const struct octocell_neighbor_list *list);
 
 /**
  * Calls `callback` for every pair closer than the cutoff without storing a list (both
@@ -315,6 +406,7 @@ uint64_t octocell_rebuild_count(const struct octocell_neighbor_list *list);
  * passed through untouched. Returns OCTOCELL_OK (also when the callback stopped the search) or
  * a failure status, in which case the callback was never called.
  */
+OCTOCELL_API
 enum octocell_status octocell_visit_pairs(const double *points,
                                           size_t n_points,
                                           const double *box,
@@ -327,24 +419,25 @@ enum octocell_status octocell_visit_pairs(const double *points,
  * Releases the library state of `list` and zeroes it. NULL-safe and idempotent: freeing a
  * zeroed or already freed list does nothing.
  */
-void octocell_neighbor_list_free(struct octocell_neighbor_list *list);
+OCTOCELL_API void octocell_neighbor_list_free(struct octocell_neighbor_list *list);
 
 /**
  * The message of the last failure on the calling thread ("" if none). The string belongs to
  * the library and stays valid until the next failing call on the same thread.
  */
-const char *octocell_last_error(void);
+OCTOCELL_API const char *octocell_last_error(void);
 
 /**
  * The name of a status ("OCTOCELL_OK", ...), a static string; "unknown status" for any value
  * that is not an `octocell_status`. Takes the status as an integer, so any value is safe.
  */
-const char *octocell_status_name(uint32_t status);
+OCTOCELL_API const char *octocell_status_name(uint32_t status);
 
 /**
- * The library version, a static string such as "0.1.0".
+ * The library version, a static string such as "0.2.0": the version of the header a
+ * program was compiled with is `OCTOCELL_VERSION_STRING`.
  */
-const char *octocell_version(void);
+OCTOCELL_API const char *octocell_version(void);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -11,7 +11,7 @@
 #![allow(clippy::missing_safety_doc)] // the safety contract of each function is in its doc comment
 #![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 
-use octocell_core::{Algorithm, Error, NeighborSearch, Options, SimulationBox, Traversal};
+use octocell_core::{Algorithm, Error, Layout, NeighborSearch, Options, SimulationBox, Traversal};
 use std::borrow::Cow;
 use std::cell::{Cell, RefCell};
 use std::ffi::{c_char, c_void, CStr, CString};
@@ -19,6 +19,33 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Once;
+
+/// Major version of this header (the `major` of `octocell_version()`).
+pub const OCTOCELL_VERSION_MAJOR: u32 = 0;
+/// Minor version of this header.
+pub const OCTOCELL_VERSION_MINOR: u32 = 2;
+/// Patch version of this header.
+pub const OCTOCELL_VERSION_PATCH: u32 = 0;
+
+/// The decimal number `digits` (a version component of Cargo.toml), at compile time.
+const fn decimal(digits: &str) -> u32 {
+    let bytes = digits.as_bytes();
+    let mut value = 0;
+    let mut k = 0;
+    while k < bytes.len() {
+        value = 10 * value + (bytes[k] - b'0') as u32;
+        k += 1;
+    }
+    value
+}
+// The header's macros are these constants: a version bump in Cargo.toml that forgets them
+// does not compile.
+const _: () = assert!(
+    OCTOCELL_VERSION_MAJOR == decimal(env!("CARGO_PKG_VERSION_MAJOR"))
+        && OCTOCELL_VERSION_MINOR == decimal(env!("CARGO_PKG_VERSION_MINOR"))
+        && OCTOCELL_VERSION_PATCH == decimal(env!("CARGO_PKG_VERSION_PATCH")),
+    "OCTOCELL_VERSION_* differ from the crate's version"
+);
 
 /// Result of every fallible call. `OCTOCELL_OK` is 0; each failure kind has its own code and
 /// `octocell_last_error()` gives the message of the last failure on the calling thread.
@@ -90,10 +117,28 @@ pub enum octocell_traversal {
     OCTOCELL_PER_PARTICLE = 1,
 }
 
-/// Options of a search. Always start from `octocell_options_default(cutoff)`: fields may be
-/// added at the end in later versions. The `bool` fields are read as bytes: any non-zero byte
-/// is true (Fortran's `.TRUE.`, 0xFF, too); an enumeration field outside its values is
-/// OCTOCELL_INVALID_OPTION.
+/// How the rows of a list are laid out.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum octocell_layout {
+    /// Pairs (i, j) in the order the search found them: the fastest (default).
+    OCTOCELL_PAIRS = 0,
+    /// Pairs sorted by i, then j, then the shift S (lexicographically), as vesin's
+    /// `sorted=True`.
+    OCTOCELL_SORTED_PAIRS = 1,
+    /// Per atom, LAMMPS's `numneigh` / `firstneigh` shape: `offsets` (n_points + 1 values)
+    /// and `neighbors` (the j of each row) instead of `pairs`, rows sorted as
+    /// OCTOCELL_SORTED_PAIRS. The neighbours of point i are rows `offsets[i]` to
+    /// `offsets[i + 1] - 1` of `neighbors`, `shifts`, `distances` and `vectors`.
+    OCTOCELL_PER_ATOM = 2,
+}
+
+/// Options of a search. Start from `octocell_options_default(cutoff)`, or, in code that may
+/// run against a later library of the same soname, `octocell_options_init(&options,
+/// sizeof(options), cutoff)`. Later versions add fields after `struct_size` only, and read
+/// only the fields that `struct_size` covers. The `bool` fields are read as bytes: any
+/// non-zero byte is true (Fortran's `.TRUE.`, 0xFF, too); an enumeration field outside its
+/// values is OCTOCELL_INVALID_OPTION.
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
 pub struct octocell_options {
@@ -144,7 +189,20 @@ pub struct octocell_options {
     /// bound but memory. A search that would return more fails with
     /// OCTOCELL_TOO_MANY_PAIRS before allocating past it (LAMMPS's `neigh_modify one/page`).
     pub max_pairs: usize,
+    /// Default OCTOCELL_PAIRS (search order).
+    pub layout: octocell_layout,
+    /// `sizeof(octocell_options)` of the header the caller was compiled with, set by
+    /// `octocell_options_default` and `octocell_options_init`. A value this library does not
+    /// know (0 from a zeroed struct, or the size of a later version's struct) is
+    /// OCTOCELL_INVALID_OPTION.
+    pub struct_size: usize,
 }
+
+/// The size of the options struct of this version.
+const OPTIONS_SIZE: usize = std::mem::size_of::<octocell_options>();
+/// The smallest options struct this library reads: the first version with `struct_size`.
+/// When later versions add fields, calls from code built with this header still work.
+const OLDEST_OPTIONS_SIZE: usize = OPTIONS_SIZE;
 
 /// A neighbour list. Zero-initialise before first use (`octocell_neighbor_list list = {0};`),
 /// pass it to `octocell_neighbors` as often as needed (its buffers are reused), release it with
@@ -163,6 +221,10 @@ pub struct octocell_neighbor_list {
     pub distances: *const f64,
     /// 3 * length vectors r_ij, or NULL if not requested.
     pub vectors: *const f64,
+    /// OCTOCELL_PER_ATOM: n_points + 1 row offsets (`pairs` is then NULL); NULL otherwise.
+    pub offsets: *const usize,
+    /// OCTOCELL_PER_ATOM: the neighbour j of each of the `length` rows; NULL otherwise.
+    pub neighbors: *const u32,
     /// Peak bytes of the part of the search that follows space (tree nodes, leaf tables or
     /// grid cells), counted from the allocations.
     pub cell_bytes: usize,
@@ -180,6 +242,8 @@ impl octocell_neighbor_list {
         shifts: ptr::null(),
         distances: ptr::null(),
         vectors: ptr::null(),
+        offsets: ptr::null(),
+        neighbors: ptr::null(),
         cell_bytes: 0,
         search_bytes: 0,
         opaque: ptr::null_mut(),
@@ -301,6 +365,49 @@ pub extern "C" fn octocell_options_default(cutoff: f64) -> octocell_options {
         ghosts: o.ghosts,
         newton: o.newton,
         max_pairs: o.max_pairs.unwrap_or(0),
+        layout: match o.layout {
+            Layout::SortedPairs => octocell_layout::OCTOCELL_SORTED_PAIRS,
+            Layout::PerAtom => octocell_layout::OCTOCELL_PER_ATOM,
+            _ => octocell_layout::OCTOCELL_PAIRS,
+        },
+        struct_size: OPTIONS_SIZE,
+    }
+}
+
+/// Writes the default options for `cutoff` into the `size` bytes at `options` (pass
+/// `sizeof(octocell_options)`) and sets `struct_size` to `size`. The form to use in code that
+/// may run against a later library of the same soname: the library writes only the fields
+/// the caller's struct has. Returns OCTOCELL_NULL_POINTER for NULL and
+/// OCTOCELL_INVALID_OPTION for a size this library does not know (nothing is written then).
+#[no_mangle]
+pub unsafe extern "C" fn octocell_options_init(
+    options: *mut octocell_options,
+    size: usize,
+    cutoff: f64,
+) -> octocell_status {
+    if options.is_null() {
+        return fail(octocell_status::OCTOCELL_NULL_POINTER, "options is NULL".into());
+    }
+    if !(OLDEST_OPTIONS_SIZE..=OPTIONS_SIZE).contains(&size) {
+        return fail(octocell_status::OCTOCELL_INVALID_OPTION, options_size_message(size));
+    }
+    let defaults = octocell_options { struct_size: size, ..octocell_options_default(cutoff) };
+    // SAFETY: `options` points to `size` writable bytes (the caller's contract) and `size` is
+    // at most the size of `defaults`.
+    unsafe { ptr::copy_nonoverlapping(ptr::addr_of!(defaults).cast::<u8>(), options.cast::<u8>(), size) };
+    octocell_status::OCTOCELL_OK
+}
+
+/// Why an options size is refused.
+fn options_size_message(size: usize) -> String {
+    if size == 0 {
+        "options.struct_size is 0: start from octocell_options_default or octocell_options_init".into()
+    } else {
+        format!(
+            "options.struct_size {size} is not a size this library knows ({OLDEST_OPTIONS_SIZE} to {OPTIONS_SIZE} \
+             bytes, octocell {}): the program was compiled with another version's header",
+            env!("CARGO_PKG_VERSION")
+        )
     }
 }
 
@@ -359,7 +466,22 @@ unsafe fn convert<'a>(
             }
         }
     }
+    let size = field!(options, struct_size as usize);
+    if !(OLDEST_OPTIONS_SIZE..=OPTIONS_SIZE).contains(&size) {
+        return Err(fail(OCTOCELL_INVALID_OPTION, options_size_message(size)));
+    }
     let flag = |byte: u8| byte != 0;
+    let layout = match field!(options, layout as u32) {
+        0 => Layout::Pairs,
+        1 => Layout::SortedPairs,
+        2 => Layout::PerAtom,
+        other => {
+            return Err(fail(
+                OCTOCELL_INVALID_OPTION,
+                format!("options.layout {other} is not an octocell_layout (0-2)"),
+            ))
+        }
+    };
     let algorithm = match field!(options, algorithm as u32) {
         0 => Algorithm::Auto,
         1 => Algorithm::Octree,
@@ -398,6 +520,7 @@ unsafe fn convert<'a>(
         ghosts: field!(options, ghosts as usize),
         newton: flag(field!(options, newton as u8)),
         max_pairs: (max_pairs != 0).then_some(max_pairs),
+        layout,
     };
     let points: Cow<'a, [[f64; 3]]> = if n_points == 0 {
         Cow::Borrowed(&[])
@@ -465,11 +588,7 @@ pub unsafe extern "C" fn octocell_neighbors(
         };
         match search.compute(&points, &simbox, &options) {
             Ok(result) => {
-                list.length = result.len();
-                list.pairs = result.pairs().as_ptr() as *const u32;
-                list.shifts = result.shifts().map_or(ptr::null(), |s| s.as_ptr() as *const i32);
-                list.distances = result.distances().map_or(ptr::null(), |d| d.as_ptr());
-                list.vectors = result.vectors().map_or(ptr::null(), |v| v.as_ptr() as *const f64);
+                point_at(list, result);
                 list.cell_bytes = result.cell_bytes();
                 list.search_bytes = result.search_bytes();
                 if let Some(state) = fresh {
@@ -480,17 +599,23 @@ pub unsafe extern "C" fn octocell_neighbors(
             Err(error) => {
                 if matches!(error, Error::TooManyPairs { .. } | Error::OutOfMemory { .. }) {
                     // The library's buffers were being filled: point the caller at them, empty.
-                    let emptied = search.list();
-                    list.length = 0;
-                    list.pairs = emptied.pairs().as_ptr() as *const u32;
-                    list.shifts = emptied.shifts().map_or(ptr::null(), |s| s.as_ptr() as *const i32);
-                    list.distances = emptied.distances().map_or(ptr::null(), |d| d.as_ptr());
-                    list.vectors = emptied.vectors().map_or(ptr::null(), |v| v.as_ptr() as *const f64);
+                    point_at(list, search.list());
                 }
                 fail(status_of(&error), error.to_string())
             }
         }
     })
+}
+
+/// Points the caller's list at the arrays of `result`.
+fn point_at(list: &mut octocell_neighbor_list, result: &octocell_core::NeighborList) {
+    list.length = result.len();
+    list.pairs = if result.layout() == Layout::PerAtom { ptr::null() } else { result.pairs().as_ptr() as *const u32 };
+    list.shifts = result.shifts().map_or(ptr::null(), |s| s.as_ptr() as *const i32);
+    list.distances = result.distances().map_or(ptr::null(), |d| d.as_ptr());
+    list.vectors = result.vectors().map_or(ptr::null(), |v| v.as_ptr() as *const f64);
+    list.offsets = result.offsets().map_or(ptr::null(), |o| o.as_ptr());
+    list.neighbors = result.neighbors().map_or(ptr::null(), |n| n.as_ptr());
 }
 
 /// Number of cell searches `list` has run since it was zeroed: one per successful
@@ -624,7 +749,8 @@ pub extern "C" fn octocell_status_name(status: u32) -> *const c_char {
     STATUS_NAMES.get(status as usize).copied().unwrap_or(c"unknown status").as_ptr()
 }
 
-/// The library version, a static string such as "0.1.0".
+/// The library version, a static string such as "0.2.0": the version of the header a
+/// program was compiled with is `OCTOCELL_VERSION_STRING`.
 #[no_mangle]
 pub extern "C" fn octocell_version() -> *const c_char {
     concat!(env!("CARGO_PKG_VERSION"), "\0").as_ptr() as *const c_char

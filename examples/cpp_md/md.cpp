@@ -77,16 +77,22 @@ double compute_forces(Atoms &a, const octocell_options &options, octocell_neighb
     }
     std::fill(a.f.begin(), a.f.end(), 0.0);
     double energy = 0;
-    for (std::size_t p = 0; p < list.length; p++) {
-        const std::size_t i = list.pairs[2 * p], j = list.pairs[2 * p + 1];
-        const double *r = &list.vectors[3 * p];  // x_j - x_i + S . box
-        double f_over_r, e;
-        lennard_jones(r[0] * r[0] + r[1] * r[1] + r[2] * r[2], f_over_r, e);
-        energy += e;
-        for (int c = 0; c < 3; c++) {
-            a.f[3 * i + c] -= f_over_r * r[c];
-            a.f[3 * j + c] += f_over_r * r[c];
+    // The per-atom layout (LAMMPS's numneigh / firstneigh): atom i's neighbours are rows
+    // offsets[i] to offsets[i + 1] - 1, so its force is summed in registers.
+    for (std::size_t i = 0; i < a.size(); i++) {
+        double fi[3] = {0, 0, 0};
+        for (std::size_t p = list.offsets[i]; p < list.offsets[i + 1]; p++) {
+            const std::size_t j = list.neighbors[p];
+            const double *r = &list.vectors[3 * p];  // x_j - x_i + S . box
+            double f_over_r, e;
+            lennard_jones(r[0] * r[0] + r[1] * r[1] + r[2] * r[2], f_over_r, e);
+            energy += e;
+            for (int c = 0; c < 3; c++) {
+                fi[c] -= f_over_r * r[c];
+                a.f[3 * j + c] += f_over_r * r[c];
+            }
         }
+        for (int c = 0; c < 3; c++) a.f[3 * i + c] += fi[c];
     }
     return energy;
 }
@@ -152,6 +158,7 @@ int main(int argc, char **argv) {
     octocell_options options = octocell_options_default(cutoff);
     options.return_shifts = false;
     options.return_vectors = true;
+    options.layout = OCTOCELL_PER_ATOM;
     options.skin = skin;  // a bad skin is refused by octocell with OCTOCELL_INVALID_SKIN
     options.n_threads = 1;
     octocell_neighbor_list list = {0};

@@ -91,6 +91,7 @@ int main(int argc, char **argv) {
             o.skin = next() % 3 ? 0.0 : 0.1 * scale * uniform();
             o.leaf_divisions = 1 + (uint32_t)(next() % 4);
             o.n_threads = (uint32_t)(next() % 3);
+            o.layout = (octocell_layout)(next() % 3);
             if (next() % 3 == 0) {
                 for (int k = 0; k < 3; k++) periodic[k] = false;
                 o.ghosts = (size_t)(next() % (n + 1));
@@ -102,9 +103,11 @@ int main(int argc, char **argv) {
             random_bytes(periodic, sizeof periodic);
             if (next() % 2) {
                 random_bytes(&o, sizeof o); /* every field, bools and enums included */
+                if (next() % 8) o.struct_size = sizeof o; /* else refused for its size alone */
             } else {
                 o.algorithm = (octocell_algorithm)(next() % 5);
                 o.traversal = (octocell_traversal)(next() % 3);
+                o.layout = (octocell_layout)(next() % 4);
                 o.skin = number(scale);
                 o.leaf_divisions = (uint32_t)(next() % 6);
                 o.ghosts = (size_t)(next() % (n + 2));
@@ -127,8 +130,15 @@ int main(int argc, char **argv) {
         octocell_status s = octocell_neighbors(x, n, b, pbc, &o, &list);
         if (s == OCTOCELL_OK) {
             ok++;
-            int bad = list.length > o.max_pairs || (list.length > 0 && list.pairs == NULL);
-            for (size_t p = 0; p < 2 * list.length && !bad; p++) bad = list.pairs[p] >= n;
+            int bad = list.length > o.max_pairs;
+            if (list.offsets != NULL) { /* the per-atom layout: offsets rising to length */
+                bad = bad || list.pairs != NULL || list.offsets[0] != 0 || list.offsets[n] != list.length;
+                for (size_t i = 0; i < n && !bad; i++) bad = list.offsets[i] > list.offsets[i + 1];
+                for (size_t p = 0; p < list.length && !bad; p++) bad = list.neighbors[p] >= n;
+            } else {
+                bad = bad || (list.length > 0 && list.pairs == NULL);
+                for (size_t p = 0; p < 2 * list.length && !bad; p++) bad = list.pairs[p] >= n;
+            }
             if (bad) {
                 failures++;
                 fprintf(stderr, "call %ld: a wrong list (length %zu, n %zu)\n", calls, list.length, n);

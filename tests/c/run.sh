@@ -4,7 +4,8 @@
 # the header compiles as C99 and C++ with every warning an error, and runs the C tests and the
 # C example under AddressSanitizer with UBSan (static library) and valgrind (shared library),
 # the out-of-memory test under a lowered `ulimit -v`, and a time-bounded fuzz of the ABI under
-# AddressSanitizer and UBSan (C_FUZZ_SECONDS, default 60), failing on any error or leak.
+# AddressSanitizer and UBSan (C_FUZZ_SECONDS, default 60), and 8 threads at once under
+# ThreadSanitizer, failing on any error, leak or race.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=tests/c/build
@@ -43,3 +44,16 @@ cc -std=c99 "${warn[@]}" -O1 tests/c/test_oom.c "$lib/liboctocell.a" -lpthread -
 
 cc -std=c99 "${warn[@]}" -O1 "${sanitize[@]}" tests/c/fuzz_capi.c "$lib/liboctocell.a" -lpthread -ldl -lm -o "$out/fuzz_capi"
 "$out/fuzz_capi" "${C_FUZZ_SECONDS:-60}"
+
+# Thread safety, as the header states it: 8 threads calling at once on separate lists, under
+# ThreadSanitizer. The library is built with -Zsanitizer=thread (nightly, its standard library
+# rebuilt with it) and the program linked with Rust's TSan runtime: gcc's lacks entry points
+# that nightly's LLVM emits.
+tsan_target=target/tsan
+RUSTFLAGS="-Zsanitizer=thread" cargo +nightly build -q -Zbuild-std --target x86_64-unknown-linux-gnu --release \
+    -p octocell-c --target-dir "$tsan_target"
+tsan_rt=$(rustc +nightly --print sysroot)/lib/rustlib/x86_64-unknown-linux-gnu/lib/librustc-nightly_rt.tsan.a
+cc -std=c99 "${warn[@]}" -g -O1 -fsanitize=thread -c tests/c/test_threads.c -o "$out/test_threads.o"
+c++ "$out/test_threads.o" "$tsan_target/x86_64-unknown-linux-gnu/release/liboctocell.a" \
+    -Wl,--whole-archive "$tsan_rt" -Wl,--no-whole-archive -lpthread -ldl -lm -o "$out/test_threads_tsan"
+TSAN_OPTIONS=halt_on_error=1:exitcode=66 "$out/test_threads_tsan"

@@ -440,11 +440,109 @@ static void test_ghosts(void) {
     free(got);
 }
 
+/* Sorted and per-atom layouts: the rows of the pair layout, sorted here by (i, j, S) with
+ * their columns, for half and full lists of a periodic system with self-images. */
+typedef struct {
+    pair_key key;
+    double d, v[3];
+} row;
+
+static int row_cmp(const void *pa, const void *pb) {
+    return key_cmp(&((const row *)pa)->key, &((const row *)pb)->key);
+}
+
+static void test_layouts(void) {
+    enum { N = 200 };
+    double x[3 * N];
+    const double box[9] = {4.0, 0, 0, 0.8, 3.5, 0, 0.3, -0.4, 5.0}; /* triclinic */
+    const bool periodic[3] = {true, true, false};
+    unsigned seed = 11u;
+    for (size_t k = 0; k < 3 * N; k++) x[k] = lcg(&seed) * 4.0 - 0.5;
+    for (int full = 0; full < 2; full++) {
+        octocell_options o = octocell_options_default(2.2); /* above half of 3.5: self-images */
+        o.full = full;
+        o.return_distances = o.return_vectors = true;
+        octocell_neighbor_list pairs = {0}, sorted = {0}, per_atom = {0};
+        CHECK(octocell_neighbors(x, N, box, periodic, &o, &pairs) == OCTOCELL_OK);
+        CHECK(pairs.offsets == NULL && pairs.neighbors == NULL);
+        size_t n = pairs.length;
+        row *want = malloc(n * sizeof *want);
+        for (size_t p = 0; p < n; p++) {
+            want[p].key.i = pairs.pairs[2 * p];
+            want[p].key.j = pairs.pairs[2 * p + 1];
+            for (int k = 0; k < 3; k++) want[p].key.s[k] = pairs.shifts[3 * p + k];
+            want[p].d = pairs.distances[p];
+            for (int k = 0; k < 3; k++) want[p].v[k] = pairs.vectors[3 * p + k];
+        }
+        qsort(want, n, sizeof *want, row_cmp);
+        o.layout = OCTOCELL_SORTED_PAIRS;
+        CHECK(octocell_neighbors(x, N, box, periodic, &o, &sorted) == OCTOCELL_OK);
+        o.layout = OCTOCELL_PER_ATOM;
+        CHECK(octocell_neighbors(x, N, box, periodic, &o, &per_atom) == OCTOCELL_OK);
+        CHECK(sorted.length == n && per_atom.length == n && per_atom.pairs == NULL);
+        CHECK(per_atom.offsets != NULL && per_atom.offsets[0] == 0 && per_atom.offsets[N] == n);
+        size_t bad_sorted = 0, bad_atom = 0;
+        for (size_t i = 0; i < N; i++)
+            for (size_t p = per_atom.offsets[i]; p < per_atom.offsets[i + 1] && p < n; p++) {
+                const row *w = &want[p];
+                bad_sorted += sorted.pairs[2 * p] != w->key.i || sorted.pairs[2 * p + 1] != w->key.j ||
+                              sorted.distances[p] != w->d;
+                bad_atom += i != w->key.i || per_atom.neighbors[p] != w->key.j || per_atom.distances[p] != w->d;
+                for (int k = 0; k < 3; k++) {
+                    bad_sorted += sorted.shifts[3 * p + k] != w->key.s[k] || sorted.vectors[3 * p + k] != w->v[k];
+                    bad_atom += per_atom.shifts[3 * p + k] != w->key.s[k] || per_atom.vectors[3 * p + k] != w->v[k];
+                }
+            }
+        CHECK(bad_sorted == 0 && bad_atom == 0);
+        /* The bytes of the compact form: 4 per row and 8 per point, against 8 per row. */
+        if (full)
+            printf("per-atom layout, %zu rows of %d points: %.2f bytes per row for (i, j), pairs take 8\n", n, N,
+                   (4.0 * n + 8.0 * (N + 1)) / n);
+        free(want);
+        octocell_neighbor_list_free(&pairs);
+        octocell_neighbor_list_free(&sorted);
+        octocell_neighbor_list_free(&per_atom);
+    }
+}
+
+/* octocell_options_init and struct_size: a zeroed struct, a wrong size and an unknown layout
+ * are refused with the list untouched. */
+static void test_options_size(void) {
+    double x[6] = {0, 0, 0, 1, 0, 0};
+    octocell_options o;
+    CHECK(octocell_options_init(&o, sizeof o, 1.5) == OCTOCELL_OK);
+    octocell_options d = octocell_options_default(1.5);
+    CHECK(o.struct_size == sizeof o && d.struct_size == sizeof d && o.cutoff == d.cutoff && o.full == d.full &&
+          o.algorithm == d.algorithm && o.return_shifts == d.return_shifts && o.layout == d.layout && o.skin == d.skin);
+    CHECK(octocell_options_init(NULL, sizeof o, 1.5) == OCTOCELL_NULL_POINTER);
+    CHECK(octocell_options_init(&o, sizeof o + 8, 1.5) == OCTOCELL_INVALID_OPTION);
+    CHECK(octocell_options_init(&o, 16, 1.5) == OCTOCELL_INVALID_OPTION && o.struct_size == sizeof o);
+    octocell_neighbor_list list = {0};
+    CHECK(octocell_neighbors(x, 2, NULL, NULL, &o, &list) == OCTOCELL_OK && list.length == 1);
+    octocell_options zeroed;
+    memset(&zeroed, 0, sizeof zeroed);
+    zeroed.cutoff = 1.5;
+    CHECK(octocell_neighbors(x, 2, NULL, NULL, &zeroed, &list) == OCTOCELL_INVALID_OPTION);
+    CHECK(strstr(octocell_last_error(), "struct_size is 0") != NULL && list.length == 1);
+    o.struct_size = sizeof o + 8;
+    CHECK(octocell_neighbors(x, 2, NULL, NULL, &o, &list) == OCTOCELL_INVALID_OPTION);
+    CHECK(strstr(octocell_last_error(), "another version's header") != NULL && list.length == 1);
+    o.struct_size = sizeof o;
+    o.layout = (octocell_layout)3;
+    CHECK(octocell_neighbors(x, 2, NULL, NULL, &o, &list) == OCTOCELL_INVALID_OPTION && list.length == 1);
+    octocell_neighbor_list_free(&list);
+    /* The header's version is the library's. */
+    CHECK(strcmp(OCTOCELL_VERSION_STRING, octocell_version()) == 0);
+    char expect[32];
+    snprintf(expect, sizeof expect, "%d.%d.%d", OCTOCELL_VERSION_MAJOR, OCTOCELL_VERSION_MINOR, OCTOCELL_VERSION_PATCH);
+    CHECK(strcmp(expect, octocell_version()) == 0);
+}
+
 int main(void) {
     octocell_options d = octocell_options_default(2.5);
     CHECK(d.cutoff == 2.5 && !d.full && !d.inclusive && d.algorithm == OCTOCELL_AUTO);
     CHECK(d.return_shifts && !d.return_distances && !d.return_vectors && d.n_threads == 0 && d.skin == 0.0 && d.leaf_divisions == 1);
-    CHECK(d.ghosts == 0 && !d.newton);
+    CHECK(d.ghosts == 0 && !d.newton && d.layout == OCTOCELL_PAIRS && d.struct_size == sizeof d);
     CHECK(strlen(octocell_version()) > 0);
     test_against_brute_force();
     test_errors_leave_the_list_untouched();
@@ -454,6 +552,8 @@ int main(void) {
     test_threads_and_reuse();
     test_verlet_skin();
     test_ghosts();
+    test_layouts();
+    test_options_size();
     printf("capi: %d passed, %d failed\n", checks - failures, failures);
     return failures == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
 }

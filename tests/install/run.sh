@@ -11,16 +11,19 @@ build=build/install-test
 rm -rf "$build"
 trap 'rm -rf "$prefix"' EXIT
 
-cmake -S . -B "$build/octocell" -DCMAKE_INSTALL_PREFIX="$prefix" -DOCTOCELL_CARGO_TARGET_DIR="$PWD/target" >/dev/null
+cmake -S . -B "$build/octocell" -DCMAKE_INSTALL_PREFIX="$prefix" >/dev/null
 cmake --build "$build/octocell" >/dev/null
 cmake --install "$build/octocell" >/dev/null
 (cd "$prefix" && find . -type f -o -type l | sort | sed 's/^/installed: /')
 
 # C through pkg-config.
 export PKG_CONFIG_PATH="$prefix/lib/pkgconfig"
-cc -std=c99 -Wall -Wextra -Werror examples/c/quickstart.c $(pkg-config --cflags --libs octocell) \
-    -Wl,-rpath,"$prefix/lib" -o "$build/quickstart"
-"$build/quickstart" | tail -n 1
+# The .pc file's rpath: the program runs without LD_LIBRARY_PATH.
+cc -std=c99 -Wall -Wextra -Werror examples/c/quickstart.c $(pkg-config --cflags --libs octocell) -o "$build/quickstart"
+env -u LD_LIBRARY_PATH "$build/quickstart" | tail -n 1
+soname=$(readelf -d target/release/liboctocell.so | sed -n 's/.*soname: \[\(.*\)\]/\1/p')
+readelf -d "$build/quickstart" | grep -q "NEEDED.*\[$soname\]" || { echo "quickstart does not record the soname $soname" >&2; exit 1; }
+echo "quickstart needs $soname and runs without LD_LIBRARY_PATH"
 
 # C++ through find_package(octocell), shared and static.
 cmake -S examples/cpp_md -B "$build/cpp_md" -DCMAKE_PREFIX_PATH="$prefix" >/dev/null
