@@ -143,7 +143,7 @@ def run_python_code(code, directory, repeats):
     result = {"code": code, "threads": 1}
     if code == "octocell-python":
         import octocell
-        nl = octocell.NeighborList(cutoff, full=False, n_threads=1)
+        nl = octocell.NeighborList(cutoff, full_list=False, n_threads=1)
         call = lambda: len(nl.compute(points, rows, periodic, "ij")[0])  # noqa: E731
     elif code == "vesin":
         import vesin

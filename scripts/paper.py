@@ -81,7 +81,7 @@ def memory_model():
         points, box, periodic = benchmarks.droplet(side=side)
         bytes_ = {}
         for algorithm in ("octree", "grid"):
-            nl = octocell.NeighborList(2.5, full=False, algorithm=algorithm, traversal="per_particle", n_threads=1)
+            nl = octocell.NeighborList(2.5, full_list=False, algorithm=algorithm, traversal="per_particle", n_threads=1)
             nl.compute(points, box, periodic, "ij")
             bytes_[algorithm] = nl.cell_bytes
         # Leaves as the library makes them: side r_e (1 + 1e-9) + 1e-12 x the coordinate scale,

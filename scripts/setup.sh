@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Installs what building and testing octocell needs on a fresh Debian machine, skipping what is
 # there: cmake (chemfiles' C++ core, the installable package), pkg-config, a C/C++ compiler,
-# valgrind (C tests), LAMMPS with Open MPI (reference lists, the fix external example), ASE, numpy and pytest (Python tests), matplotlib (plots of the examples and docs), and
+# valgrind (C tests), LAMMPS with Open MPI (reference lists, the fix external example), ASE, vesin,
+# numpy and pytest (Python tests), build and wheel (the wheel and sdist test), matplotlib (plots of
+# the examples and docs), and
 # the pinned cbindgen (header drift check), MPICH (the LAMMPS wheel of lammps_plugin/run.sh, which
 # installs that wheel into a venv of its own).
 # `scripts/setup.sh main` installs only what the main job needs (cmake and a C++ compiler, to
@@ -9,7 +11,7 @@
 set -euo pipefail
 CBINDGEN_VERSION=0.29.4
 APT_PACKAGES=(cmake pkg-config gcc g++ valgrind python3 lammps liblammps-dev python3-lammps openmpi-bin libopenmpi-dev mpich libmpich-dev)
-PIP_PACKAGES=(numpy ase pytest matplotlib)
+PIP_PACKAGES=(numpy ase pytest matplotlib vesin build wheel)
 if [ "${1:-}" = main ]; then
     APT_PACKAGES=(cmake gcc g++)
     PIP_PACKAGES=()

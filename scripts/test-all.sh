@@ -58,9 +58,10 @@ echo "install and examples took $(( $(date +%s) - start )) s"
 step "LAMMPS plugin: pair_style lj/cut/octocell against lj/cut (LAMMPS 22 Jul 2025 wheel, MPICH, 1 and 2 ranks)"
 lammps_plugin/run.sh
 
-step "Python front end (pip install of python/, then pytest)"
+step "Python front end (pip install of python/, then pytest: ASE, vesin, the wheel and the sdist)"
 python3 -m pip install -q --disable-pip-version-check ./python
-python3 -m pytest -q tests/python python/octocell --doctest-modules -p no:cacheprovider
+python3 -m pytest -q tests/python -p no:cacheprovider
+python3 -m pytest -q --doctest-modules --pyargs octocell -p no:cacheprovider
 
 step "reference comparison with ASE and LAMMPS (report against docs/validation.md)"
 reports=$(mktemp -d)

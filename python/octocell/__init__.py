@@ -1,4 +1,10 @@
-"""octocell from Python: ctypes over liboctocell, ASE-style neighbour lists.
+"""octocell from Python: neighbour lists with the octree linked-list cell list of Ryu (2013).
+
+Two entry points, each a drop-in for the call users already make:
+
+- `neighbor_list(quantities, a, cutoff)`: ASE's `ase.neighborlist.neighbor_list`.
+- `NeighborList(cutoff, full_list, sorted=False).compute(points, box, periodic, quantities)`:
+  vesin's `NeighborList`, keeping its library state between calls.
 
     >>> import numpy as np, octocell
     >>> i, j, d = octocell.neighbor_list("ijd", positions=np.zeros((1, 3)), cell=np.eye(3) * 0.9,
@@ -6,216 +12,161 @@
     >>> len(i)  # the point's own images at 0.9 along the six faces (full list)
     6
 
-The library is found, in order, at $OCTOCELL_LIBRARY, inside this package (a pip install copies
-it there), or in the cargo target folder of the source tree this package sits in.
+The library is found, in order, at $OCTOCELL_LIBRARY, inside this package (a wheel has it), or
+in the cargo target folder of the source tree this package sits in.
 """
+
+from __future__ import annotations
 
 import ctypes
 import numbers
-import os
 import threading
-from pathlib import Path
+from typing import Any, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-__all__ = ["neighbor_list", "NeighborList", "library_version", "ALGORITHMS"]
+from ._ffi import (
+    ALGORITHMS,
+    LAYOUT_PAIRS,
+    LAYOUT_PER_ATOM,
+    LAYOUT_SORTED_PAIRS,
+    TRAVERSALS,
+    LibraryList,
+    OctocellError,
+    OctocellInternalError,
+    default_options,
+    lib as _lib,
+    raise_status,
+)
 
-ALGORITHMS = {"auto": 0, "octree": 1, "grid": 2, "brute_force": 3}
-TRAVERSALS = {"leaf_pairs": 0, "per_particle": 1}
-
-
-class _Options(ctypes.Structure):
-    _fields_ = [
-        ("cutoff", ctypes.c_double),
-        ("full", ctypes.c_bool),
-        ("inclusive", ctypes.c_bool),
-        ("algorithm", ctypes.c_int),
-        ("return_shifts", ctypes.c_bool),
-        ("return_distances", ctypes.c_bool),
-        ("return_vectors", ctypes.c_bool),
-        ("n_threads", ctypes.c_uint32),
-        ("traversal", ctypes.c_int),
-        ("skin", ctypes.c_double),
-        ("leaf_divisions", ctypes.c_uint32),
-        ("ghosts", ctypes.c_size_t),
-        ("newton", ctypes.c_bool),
-        ("max_pairs", ctypes.c_size_t),
-    ]
-
-
-class _List(ctypes.Structure):
-    _fields_ = [
-        ("length", ctypes.c_size_t),
-        ("pairs", ctypes.POINTER(ctypes.c_uint32)),
-        ("shifts", ctypes.POINTER(ctypes.c_int32)),
-        ("distances", ctypes.POINTER(ctypes.c_double)),
-        ("vectors", ctypes.POINTER(ctypes.c_double)),
-        ("cell_bytes", ctypes.c_size_t),
-        ("search_bytes", ctypes.c_size_t),
-        ("opaque", ctypes.c_void_p),
-    ]
-
-
-def _find_library():
-    name = "liboctocell.so"
-    candidates = []
-    if os.environ.get("OCTOCELL_LIBRARY"):
-        candidates.append(Path(os.environ["OCTOCELL_LIBRARY"]))
-    here = Path(__file__).resolve().parent
-    candidates.append(here / name)
-    for parent in here.parents:
-        candidates.append(parent / "target" / "release" / name)
-    for path in candidates:
-        if path.is_file():
-            return ctypes.CDLL(str(path))
-    raise ImportError(
-        "liboctocell.so not found; build it with `cargo build --release -p octocell-c` or set "
-        "OCTOCELL_LIBRARY. Looked at: " + ", ".join(str(c) for c in candidates[:3])
-    )
-
-
-_lib = _find_library()
-_lib.octocell_options_default.argtypes = [ctypes.c_double]
-_lib.octocell_options_default.restype = _Options
-_lib.octocell_neighbors.argtypes = [
-    ctypes.c_void_p,
-    ctypes.c_size_t,
-    ctypes.c_void_p,
-    ctypes.c_void_p,
-    ctypes.POINTER(_Options),
-    ctypes.POINTER(_List),
+__version__ = "0.2.0"
+__all__ = [
+    "neighbor_list",
+    "NeighborList",
+    "OctocellError",
+    "OctocellInternalError",
+    "library_version",
+    "ALGORITHMS",
+    "__version__",
 ]
-_lib.octocell_neighbors.restype = ctypes.c_int
-_lib.octocell_neighbor_list_free.argtypes = [ctypes.POINTER(_List)]
-_lib.octocell_neighbor_list_free.restype = None
-_lib.octocell_rebuild_count.argtypes = [ctypes.POINTER(_List)]
-_lib.octocell_rebuild_count.restype = ctypes.c_uint64
-_lib.octocell_last_error.restype = ctypes.c_char_p
-_lib.octocell_version.restype = ctypes.c_char_p
 
-_OUT_OF_MEMORY = 16
-_INTERNAL_ERROR = 12
+ArrayLike = Any  # anything numpy.asarray takes
+Pbc = Union[bool, Sequence[bool], np.ndarray, None]
+
+_QUANTITIES = "ijPSdD"
 
 
-def _raise_status(status):
-    """The library's failure as a Python exception: MemoryError when the list could not be
-    allocated, RuntimeError for an internal error, ValueError for bad input."""
-    message = _lib.octocell_last_error().decode()
-    if status == _OUT_OF_MEMORY:
-        raise MemoryError(message)
-    if status == _INTERNAL_ERROR:
-        raise RuntimeError(message)
-    raise ValueError(message)
-
-
-def _count(value, name, *, minimum=0, maximum=2**64 - 1):
+def _count(value: Any, name: str, *, minimum: int = 0, maximum: int = 2**64 - 1) -> int:
     """An integer argument, checked: no bool, no float, within [minimum, maximum]."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ValueError(f"{name} must be an integer, got {value!r}")
+        raise OctocellError(f"{name} must be an integer, got {value!r}")
     value = int(value)
     if not minimum <= value <= maximum:
-        raise ValueError(f"{name} must be between {minimum} and {maximum}, got {value}")
+        raise OctocellError(f"{name} must be between {minimum} and {maximum}, got {value}")
     return value
 
 
-def _threads(n_threads):
+def _threads(n_threads: int) -> int:
     """n_threads: 0 or -1 (joblib's idiom) for all cores, else a positive count."""
     n = _count(n_threads, "n_threads", minimum=-1, maximum=2**32 - 1)
     return 0 if n == -1 else n
 
 
-def _real(value, name):
+def _real(value: Any, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
+        raise OctocellError(f"{name} must be a real number, got {value!r}")
     return float(value)
 
 
-def _pbc(pbc):
+def _pbc(pbc: Pbc) -> np.ndarray:
     """pbc: one bool for all axes, or three (bools, numpy bools, or the integers 0 and 1)."""
     if pbc is None:
         return np.zeros(3, dtype=bool)
     flags = [pbc] * 3 if np.ndim(pbc) == 0 else list(np.asarray(pbc, dtype=object).ravel())
     if np.ndim(pbc) > 1 or len(flags) != 3:
-        raise ValueError(f"pbc must be a bool or 3 bools, got {pbc!r}")
+        raise OctocellError(f"pbc must be a bool or 3 bools, got {pbc!r}")
     for f in flags:
         if not (isinstance(f, (bool, np.bool_)) or (isinstance(f, numbers.Integral) and int(f) in (0, 1))):
-            raise ValueError(f"pbc must be a bool or 3 bools, got {pbc!r}")
+            raise OctocellError(f"pbc must be a bool or 3 bools, got {pbc!r}")
     return np.array([bool(f) for f in flags])
 
 
-class _LibraryList:
-    """One library list and the state behind it, freed when the last array viewing it goes."""
-
-    def __init__(self):
-        self.c = _List()
-
-    def __del__(self):
-        lib = globals().get("_lib")
-        if lib is not None:
-            lib.octocell_neighbor_list_free(ctypes.byref(self.c))
-
-    def view(self, pointer, ctype, shape):
-        """A numpy array over library memory that keeps this list alive."""
-        count = int(np.prod(shape))
-        buffer = (ctype * count).from_address(ctypes.addressof(pointer.contents))
-        buffer._owner = self
-        return np.frombuffer(buffer, dtype=np.dtype(ctype), count=count).reshape(shape)
+def _is_atoms(value: Any) -> bool:
+    """ASE Atoms (or anything with their three accessors), without importing ASE."""
+    return all(hasattr(value, m) for m in ("get_positions", "get_cell", "get_pbc"))
 
 
-def library_version():
-    """The version of the loaded liboctocell."""
-    return _lib.octocell_version().decode()
-
-
-def _system(atoms, positions, cell, pbc):
+def _system(points: Any, cell: Any, pbc: Pbc) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Positions, cell rows and pbc from ASE Atoms or plain arrays, as contiguous float64."""
-    if atoms is not None:
-        if positions is not None or cell is not None or pbc is not None:
-            raise ValueError("give either atoms or positions/cell/pbc, not both")
-        positions, cell, pbc = atoms.get_positions(), np.asarray(atoms.get_cell()), atoms.get_pbc()
-    if positions is None:
-        raise ValueError("positions (or atoms) are required")
+    if _is_atoms(points):
+        if cell is not None or pbc is not None:
+            raise OctocellError("give either Atoms or positions with a box and periodicity, not both")
+        points, cell, pbc = points.get_positions(), np.asarray(points.get_cell()), points.get_pbc()
+    if points is None:
+        raise OctocellError("positions (or Atoms) are required")
     # Aligned and C-contiguous float64: the library reads them as rows of three doubles.
-    positions = np.require(positions, dtype=np.float64, requirements=["C", "A"])
+    positions = np.require(points, dtype=np.float64, requirements=["C", "A"])
     if positions.ndim != 2 or positions.shape[1] != 3:
-        raise ValueError(f"positions must be an N x 3 array, got shape {positions.shape}")
-    pbc = _pbc(pbc)
+        raise OctocellError(f"positions must be an N x 3 array, got shape {positions.shape}")
+    flags = _pbc(pbc)
     if cell is None:
-        if pbc.any():
-            raise ValueError("a periodic axis needs a cell")
+        if flags.any():
+            raise OctocellError("a periodic axis needs a cell")
         cell = np.zeros((3, 3))
     cell = np.require(cell, dtype=np.float64, requirements=["C", "A"])
     if cell.shape != (3, 3):
-        raise ValueError(f"cell must be 3 x 3 (rows are cell vectors), got shape {cell.shape}")
-    return positions, cell, pbc
+        raise OctocellError(f"cell must be 3 x 3 (rows are cell vectors), got shape {cell.shape}")
+    return positions, cell, flags
+
+
+def library_version() -> str:
+    """The version of the loaded liboctocell (the same as `__version__` in a wheel)."""
+    return _lib.octocell_version().decode()
 
 
 class NeighborList:
-    """A neighbour search that keeps its library state between calls (like vesin's).
+    """A neighbour search that keeps its library state between calls: vesin's `NeighborList`.
 
     >>> import numpy as np, octocell
-    >>> nl = octocell.NeighborList(cutoff=1.5, full=False)
+    >>> nl = octocell.NeighborList(cutoff=1.5, full_list=False)
     >>> i, j, S = nl.compute(np.array([[0.0, 0, 0], [1.0, 0, 0]]), np.eye(3) * 10, True, "ijS")
     >>> (int(i[0]) + int(j[0]), S.tolist())
     (1, [[0, 0, 0]])
     """
 
-    def __init__(self, cutoff, full=True, inclusive=False, algorithm="auto", n_threads=0, traversal="leaf_pairs",
-                 skin=0.0, newton=False, max_pairs=None):
-        """`skin` > 0 makes a Verlet list: candidates found at cutoff + skin are reused (and
-        filtered at the cutoff, so every compute is exact) while the two largest displacements
-        since they were found add up to at most the skin; `rebuilds` counts the searches.
-        `newton` applies to computes with ghosts (see `compute`). `n_threads`: 0 or -1 for all
-        cores. `max_pairs`: a compute that would return more pairs raises ValueError before
-        allocating past it (None: no bound; running out of memory raises MemoryError).
+    def __init__(
+        self,
+        cutoff: float,
+        full_list: bool = False,
+        sorted: bool = False,
+        *,
+        inclusive: bool = False,
+        algorithm: str = "auto",
+        n_threads: int = 0,
+        traversal: str = "leaf_pairs",
+        skin: float = 0.0,
+        newton: bool = False,
+        max_pairs: Optional[int] = None,
+    ) -> None:
+        """`full_list`: both (i, j, S) and (j, i, -S) (default False: each pair once, as in
+        Rust and C). `sorted`: pairs ordered by i, then j, then S, as vesin's `sorted=True`
+        (sorted by the library). `inclusive`: r <= cutoff (LAMMPS's test) instead of
+        r < cutoff. `skin` > 0 makes a Verlet list: candidates found at cutoff + skin are
+        reused (and filtered at the cutoff, so every compute is exact) while the two largest
+        displacements since they were found add up to at most the skin; `rebuilds` counts the
+        searches. `newton` applies to computes with ghosts (see `compute`). `n_threads`: 0 or
+        -1 for all cores. `max_pairs`: a compute that would return more pairs raises
+        OctocellError before allocating past it (None: no bound; running out of memory
+        raises MemoryError).
 
         One object may be shared between threads: its computes take turns (a lock)."""
         if algorithm not in ALGORITHMS:
-            raise ValueError(f"algorithm must be one of {sorted(ALGORITHMS)}, got {algorithm!r}")
+            raise OctocellError(f"algorithm must be one of {list(ALGORITHMS)}, got {algorithm!r}")
         if traversal not in TRAVERSALS:
-            raise ValueError(f"traversal must be one of {sorted(TRAVERSALS)}, got {traversal!r}")
+            raise OctocellError(f"traversal must be one of {list(TRAVERSALS)}, got {traversal!r}")
         self.cutoff = _real(cutoff, "cutoff")  # its value is checked by the library
-        self.full = bool(full)
+        self.full_list = bool(full_list)
+        self.sorted = bool(sorted)
         self.inclusive = bool(inclusive)
         self.algorithm = algorithm
         self.traversal = traversal
@@ -224,33 +175,64 @@ class NeighborList:
         self.newton = bool(newton)
         self.max_pairs = None if max_pairs is None else _count(max_pairs, "max_pairs", minimum=1)
         self._lock = threading.Lock()
-        self._list = _LibraryList()
+        self._list = LibraryList()
         self.cell_bytes = 0
         self.search_bytes = 0
 
     @property
-    def rebuilds(self):
+    def rebuilds(self) -> int:
         """Searches run so far: one per compute without a skin, one per rebuild with one."""
         with self._lock:
-            return _lib.octocell_rebuild_count(ctypes.byref(self._list.c))
+            return int(_lib.octocell_rebuild_count(ctypes.byref(self._list.c)))
 
-    def compute(self, points, box, periodic, quantities="ij", copy=True, ghosts=0):
-        """Pairs of `points` (N x 3) in `box` (3 x 3 rows; ignored on open axes) periodic along
-        `periodic` (bool or 3 bools). `quantities` picks from i, j, S (shifts), d (distances),
-        D (vectors r_ij = x_j - x_i + S . box), returned in that order. With copy=False the d and
-        D arrays are views of library memory that keep it alive, and the next compute starts a
-        new library list (i, j, S are always converted to intp, as ASE returns them). `ghosts`
-        > 0: the last `ghosts` points are ghost atoms of a domain-decomposed code (periodic
-        must be all False): no ghost-ghost pair, owned-ghost pairs as (owned, ghost), all of
-        them, or with `newton` only those whose ghost lies above the owned point in (z, y, x)
-        order. Raises ValueError with the library's message on bad input, MemoryError when the
-        list cannot be allocated."""
+    def compute(
+        self,
+        points: ArrayLike,
+        box: Optional[ArrayLike] = None,
+        periodic: Pbc = None,
+        quantities: str = "ij",
+        copy: bool = True,
+        ghosts: int = 0,
+    ) -> Tuple[np.ndarray, ...]:
+        """Pairs of `points` (N x 3, or ASE Atoms, whose cell and pbc are then used) in `box`
+        (3 x 3 rows; ignored on open axes) periodic along `periodic` (a bool or 3 bools).
+        `quantities` picks from i, j, P (the pairs as N x 2), S (shifts), d (distances), D
+        (vectors r_ij = x_j - x_i + S . box), returned in that order. With copy=False the d
+        and D arrays are views of library memory that keep it alive, and the next compute
+        starts a new library list (i, j, P and S are converted to intp, as vesin and ASE
+        return them). `ghosts` > 0: the last `ghosts` points are ghost atoms of a
+        domain-decomposed code (periodic must be all False): no ghost-ghost pair, owned-ghost
+        pairs as (owned, ghost), all of them, or with `newton` only those whose ghost lies
+        above the owned point in (z, y, x) order. Raises OctocellError with the library's
+        message on bad input, MemoryError when the list cannot be allocated."""
+        layout = LAYOUT_SORTED_PAIRS if self.sorted else LAYOUT_PAIRS
+        return self._run(points, box, periodic, quantities, copy, ghosts, layout)
+
+    def compute_per_atom(
+        self,
+        points: ArrayLike,
+        box: Optional[ArrayLike] = None,
+        periodic: Pbc = None,
+        quantities: str = "j",
+        copy: bool = True,
+        ghosts: int = 0,
+    ) -> Tuple[np.ndarray, ...]:
+        """The list per atom, LAMMPS's `numneigh` / `firstneigh` shape: returns `offsets`
+        (N + 1 values; the neighbours of point i are rows offsets[i]:offsets[i + 1]) followed
+        by the `quantities` asked for among j, S, d, D, rows sorted by i, then j, then S.
+        Arguments as for `compute`; the i column is not stored (4 bytes per row for j)."""
         for q in quantities:
-            if q not in "ijSdD":
-                raise ValueError(f"unknown quantity {q!r}: choose from 'i', 'j', 'S', 'd', 'D'")
-        positions, cell, pbc = _system(None, points, box, periodic)
-        options = _lib.octocell_options_default(self.cutoff)
-        options.full = self.full
+            if q not in "jSdD":
+                raise OctocellError(f"unknown per-atom quantity {q!r}: choose from 'j', 'S', 'd', 'D'")
+        return self._run(points, box, periodic, "o" + quantities, copy, ghosts, LAYOUT_PER_ATOM)
+
+    def _run(self, points, box, periodic, quantities, copy, ghosts, layout):
+        for q in quantities:
+            if q not in _QUANTITIES + "o":
+                raise OctocellError(f"unknown quantity {q!r}: choose from 'i', 'j', 'P', 'S', 'd', 'D'")
+        positions, cell, pbc = _system(points, box, periodic)
+        options = default_options(self.cutoff)
+        options.full = self.full_list
         options.inclusive = self.inclusive
         options.algorithm = ALGORITHMS[self.algorithm]
         options.traversal = TRAVERSALS[self.traversal]
@@ -259,6 +241,7 @@ class NeighborList:
         options.ghosts = _count(ghosts, "ghosts", maximum=len(positions))
         options.newton = self.newton
         options.max_pairs = self.max_pairs or 0
+        options.layout = layout
         options.return_shifts = "S" in quantities
         options.return_distances = "d" in quantities
         options.return_vectors = "D" in quantities
@@ -274,26 +257,33 @@ class NeighborList:
                 ctypes.byref(owner.c),
             )
             if status != 0:
-                _raise_status(status)
+                raise_status(status)
             lst = owner.c
             n = lst.length
             self.cell_bytes, self.search_bytes = lst.cell_bytes, lst.search_bytes
 
             def view(pointer, ctype, shape):
-                if n == 0:
+                if shape[0] == 0 or not pointer:
                     return np.zeros(shape, dtype=np.dtype(ctype))
                 array = owner.view(pointer, ctype, shape)
-                # i, j and S are converted to intp below (a copy anyway); d and D stay views
-                # only with copy=False.
+                # Integer columns are converted to intp below (a copy anyway); d and D stay
+                # views only with copy=False.
                 return array.copy() if copy and ctype is ctypes.c_double else array
 
             out = []
-            pairs = view(lst.pairs, ctypes.c_uint32, (n, 2)) if ("i" in quantities or "j" in quantities) else None
+            pairs = None
+            if layout != LAYOUT_PER_ATOM and any(q in quantities for q in "ijP"):
+                pairs = view(lst.pairs, ctypes.c_uint32, (n, 2))
             for q in quantities:
-                if q == "i":
+                if q == "o":
+                    out.append(view(lst.offsets, ctypes.c_size_t, (len(positions) + 1,)).astype(np.intp))
+                elif q == "i":
                     out.append(pairs[:, 0].astype(np.intp))
                 elif q == "j":
-                    out.append(pairs[:, 1].astype(np.intp))
+                    column = pairs[:, 1] if pairs is not None else view(lst.neighbors, ctypes.c_uint32, (n,))
+                    out.append(column.astype(np.intp))
+                elif q == "P":
+                    out.append(pairs.astype(np.intp))
                 elif q == "S":
                     out.append(view(lst.shifts, ctypes.c_int32, (n, 3)).astype(np.intp))
                 elif q == "d":
@@ -302,26 +292,76 @@ class NeighborList:
                     out.append(view(lst.vectors, ctypes.c_double, (n, 3)))
             if not copy and n > 0 and ("d" in quantities or "D" in quantities):
                 # The views own this library list now: the next compute fills a new one.
-                self._list = _LibraryList()
+                self._list = LibraryList()
             return tuple(out)
 
 
-def neighbor_list(quantities, atoms=None, cutoff=None, *, positions=None, cell=None, pbc=None, full=True,
-                  inclusive=False, algorithm="auto", n_threads=0, traversal="leaf_pairs", sort=True, max_pairs=None):
-    """ASE's `neighbor_list(quantities, atoms, cutoff)` with octocell underneath.
+def _self_rows(result: dict, n_points: int, in_order: bool) -> dict:
+    """ASE's `self_interaction=True`: adds (i, i, S = 0) with d = 0 and D = 0 for every point,
+    at its place in (i, j, S) order when `in_order`, else at the end."""
+    own = np.arange(n_points, dtype=np.intp)
+    extra = {"i": own, "j": own, "S": np.zeros((n_points, 3), dtype=np.intp), "d": np.zeros(n_points),
+             "D": np.zeros((n_points, 3))}
+    if not in_order:
+        return {q: np.concatenate([v, extra[q]]) for q, v in result.items()}
+    i, j, S = result["i"], result["j"], result["S"]
+    negative = (S[:, 0] < 0) | ((S[:, 0] == 0) & ((S[:, 1] < 0) | ((S[:, 1] == 0) & (S[:, 2] < 0))))
+    before = (j < i) | ((j == i) & negative)
+    starts = np.concatenate([[0], np.cumsum(np.bincount(i, minlength=n_points))[:-1]])
+    where = starts + np.bincount(i[before], minlength=n_points)
+    return {q: np.insert(v, where, extra[q], axis=0) for q, v in result.items()}
 
-    Takes ASE Atoms, or `positions` / `cell` (rows) / `pbc`. Quantities: i, j, d, D, S as in
-    ASE (D = positions[j] - positions[i] + S . cell). A full list sorted by i by default, as ASE
-    returns it; `full=False` gives each pair once. A single quantity returns one array."""
+
+def neighbor_list(
+    quantities: str,
+    a: Any = None,
+    cutoff: Optional[float] = None,
+    self_interaction: bool = False,
+    max_nbins: float = 1e6,
+    *,
+    positions: Optional[ArrayLike] = None,
+    cell: Optional[ArrayLike] = None,
+    pbc: Pbc = None,
+    full: bool = True,
+    inclusive: bool = False,
+    algorithm: str = "auto",
+    n_threads: int = 0,
+    traversal: str = "leaf_pairs",
+    sort: bool = True,
+    max_pairs: Optional[int] = None,
+) -> Union[np.ndarray, Tuple[np.ndarray, ...]]:
+    """ASE's `neighbor_list(quantities, a, cutoff, self_interaction=False, max_nbins=1e6)`
+    with octocell underneath.
+
+    Takes ASE Atoms `a`, or `positions` / `cell` (rows) / `pbc`. Quantities: i, j, d, D, S as
+    in ASE (D = positions[j] - positions[i] + S . cell). A full list sorted by i, then j, then
+    S (ASE sorts by i only; within an i its order is its bins'), sorted by the library;
+    `full=False` gives each pair once, `sort=False` the search's order. `self_interaction`
+    adds each atom as its own neighbour (i, i, S = 0, d = 0), as ASE does. `max_nbins` is
+    accepted for ASE's signature and ignored: octocell's memory follows the points, so there
+    is no bin count to cap. A single quantity returns one array. One cutoff for all pairs:
+    per-atom radii and per-element cutoffs are refused with an OctocellError."""
     if cutoff is None:
-        raise ValueError("cutoff is required")
-    positions, cell, pbc = _system(atoms, positions, cell, pbc)
-    wanted = quantities + ("" if "i" in quantities else "i")
-    nl = NeighborList(cutoff, full=full, inclusive=inclusive, algorithm=algorithm, n_threads=n_threads,
-                      traversal=traversal, max_pairs=max_pairs)
+        raise OctocellError("cutoff is required")
+    if isinstance(cutoff, dict) or np.ndim(cutoff) != 0:
+        raise OctocellError(
+            "octocell takes one cutoff for all pairs; per-atom radii and per-element cutoffs are not supported yet"
+        )
+    if _is_atoms(a) and (positions is not None or cell is not None or pbc is not None):
+        raise OctocellError("give either Atoms or positions with a cell and pbc, not both")
+    _real(max_nbins, "max_nbins")
+    for q in quantities:
+        if q not in "ijdDS":
+            raise OctocellError(f"unknown quantity {q!r}: choose from 'i', 'j', 'd', 'D', 'S'")
+    system = a if a is not None else positions
+    positions, cell, pbc = _system(system, cell if a is None else None, pbc if a is None else None)
+    wanted = quantities
+    if self_interaction:
+        wanted += "".join(q for q in "ijS" if q not in wanted)
+    nl = NeighborList(cutoff, full_list=full, sorted=sort, inclusive=inclusive, algorithm=algorithm,
+                      n_threads=n_threads, traversal=traversal, max_pairs=max_pairs)
     result = dict(zip(wanted, nl.compute(positions, cell, pbc, wanted)))
-    if sort:
-        order = np.argsort(result["i"], kind="stable")
-        result = {q: v[order] for q, v in result.items()}
+    if self_interaction:
+        result = _self_rows(result, len(positions), sort)
     out = tuple(result[q] for q in quantities)
     return out[0] if len(out) == 1 else out

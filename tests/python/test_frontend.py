@@ -40,7 +40,7 @@ def test_one_quantity_returns_one_array_and_half_lists_halve():
 
 def test_neighbor_list_object_reuses_state_and_survives_errors():
     x, cell = system()
-    nl = octocell.NeighborList(cutoff=1.5, full=False, algorithm="octree")
+    nl = octocell.NeighborList(cutoff=1.5, full_list=False, algorithm="octree")
     i1, j1, S1 = nl.compute(x, cell, True, "ijS")
     assert nl.cell_bytes > 0 and nl.search_bytes >= nl.cell_bytes
     bad = x.copy()
@@ -92,7 +92,7 @@ def test_verlet_skin_matches_ase_along_a_trajectory_with_fewer_searches():
     x, cell = system(n=250, side=7.0, seed=4)
     rng = np.random.default_rng(5)
     velocity = (rng.random(x.shape) - 0.5) * 0.03
-    nl = octocell.NeighborList(cutoff=1.8, full=True, skin=0.5)
+    nl = octocell.NeighborList(cutoff=1.8, full_list=True, skin=0.5)
     steps = 25
     for _ in range(steps):
         atoms = Atoms("Ar%d" % len(x), positions=x, cell=cell, pbc=[True, True, False])
@@ -118,7 +118,7 @@ def test_ghost_images_give_the_periodic_pairs_of_ase():
     ghost_of = [(g % len(x), tuple(shifts[g // len(x)] - 1)) for g in range(len(ghosts))]
     points = np.concatenate([x, ghosts])
     for newton in (False, True):
-        nl = octocell.NeighborList(cutoff=1.8, full=False, newton=newton)
+        nl = octocell.NeighborList(cutoff=1.8, full_list=False, newton=newton)
         a, b = nl.compute(points, np.zeros((3, 3)), False, "ij", ghosts=len(ghosts))
         assert (a < len(x)).all(), "a ghost never comes first"
         owned = {(min(p, q), max(p, q)) for p, q in zip(a, b) if q < len(x)}

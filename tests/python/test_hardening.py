@@ -70,7 +70,7 @@ def test_unaligned_and_strided_positions_are_read_right():
 
 def test_views_keep_the_library_memory_alive():
     x, cell = system()
-    nl = octocell.NeighborList(1.2, full=False)
+    nl = octocell.NeighborList(1.2, full_list=False)
     d, D = nl.compute(x, cell, True, "dD", copy=False)
     assert not d.flags.owndata
     kept = d.copy(), D.copy()
@@ -84,9 +84,9 @@ def test_views_keep_the_library_memory_alive():
 
 
 def test_one_object_shared_by_threads():
-    nl = octocell.NeighborList(1.0, full=False)
+    nl = octocell.NeighborList(1.0, full_list=False)
     systems = [system(300, seed=s) for s in range(4)]
-    want = [octocell.NeighborList(1.0, full=False).compute(x, c, True, "ijS") for x, c in systems]
+    want = [octocell.NeighborList(1.0, full_list=False).compute(x, c, True, "ijS") for x, c in systems]
     errors = []
 
     def hammer(k):
