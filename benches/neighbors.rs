@@ -115,7 +115,7 @@ fn bench(c: &mut Criterion) {
             group.measurement_time(Duration::from_secs(if n >= 100_000 { 10 } else { 3 }));
             for algorithm in [Algorithm::Octree, Algorithm::Grid, Algorithm::Auto] {
                 for n_threads in [1usize, 2] {
-                    let options = Options { algorithm, n_threads, ..Options::new(system.cutoff) };
+                    let options = Options::new(system.cutoff).algorithm(algorithm).n_threads(n_threads);
                     let mut search = NeighborSearch::new();
                     // The grid refuses boxes over its cell limit: nothing to time then.
                     if search.compute(&system.points, &system.simbox, &options).is_err() {

@@ -8,7 +8,7 @@ fn main() -> Result<(), octocell::Error> {
     // A periodic cube of side 10 (rows are the cell vectors) and four points.
     let simbox = SimulationBox::cubic(10.0);
     let mut points = vec![[1.0, 1.0, 1.0], [2.0, 1.0, 1.0], [9.5, 1.0, 1.0], [5.0, 1.0, 1.0]];
-    let options = Options { return_distances: true, ..Options::new(2.0) };
+    let options = Options::new(2.0).return_distances(true);
 
     // Keep the search: its buffers are reused at every step.
     let mut search = NeighborSearch::new();

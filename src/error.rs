@@ -12,6 +12,7 @@ use std::fmt;
 /// assert_eq!(err.to_string(), "cutoff must be finite and positive, got -1");
 /// ```
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub enum Error {
     /// A coordinate is NaN or infinite.
     NonFinitePosition {

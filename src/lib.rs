@@ -32,7 +32,8 @@
 //! 4. `output/`: where the pairs go: the list and the visitor (`list.rs`), the ghost rule
 //!    (`ghosts.rs`), the Verlet candidates (`verlet.rs`), threads and chunks (`parallel.rs`).
 //! 5. `direct_search.rs` resolves AUTO once and runs one search; `neighbor_search.rs` is the
-//!    state a caller keeps. Beside them: `options.rs`, `error.rs`, `memory.rs`, `io/` (structure files:
+//!    state a caller keeps. Beside them: `options.rs`, `error.rs`, `memory.rs`,
+//!    `nalgebra_points.rs` (nalgebra points as rows, no copy), `io/` (structure files:
 //!    chemfiles, and octocell's own LAMMPS dump reader).
 //!
 //! The paper's algorithms, step by step:
@@ -58,6 +59,8 @@
 //! ```
 #![deny(missing_docs)]
 #![deny(unsafe_code)]
+// Every example of the documentation, the README's included, compiles without a warning.
+#![doc(test(attr(deny(warnings))))]
 
 mod cells;
 mod direct_search;
@@ -66,6 +69,7 @@ mod geometry;
 #[cfg(feature = "chemfiles")]
 pub mod io;
 mod memory;
+mod nalgebra_points;
 mod neighbor_search;
 mod options;
 mod output;
@@ -74,6 +78,7 @@ mod search;
 pub use cells::grid::GRID_CELL_LIMIT;
 pub use error::{Error, MAX_CUTOFF, MIN_CUTOFF, SINGULAR_BOX_TOLERANCE};
 pub use geometry::simulation_box::SimulationBox;
+pub use nalgebra_points::{rows_of_points, vectors_of_rows};
 pub use neighbor_search::NeighborSearch;
 pub use options::{Algorithm, Layout, Options, Traversal};
 pub use output::ghosts::ghost_is_above;
@@ -87,6 +92,11 @@ pub mod tables {
         adjacent_leaf, block_direction, direction_block, samet_adjacent_leaf, MAX_DEPTH, POS, TABLE_LEN, UPPER,
     };
 }
+
+/// The README's Rust examples, run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeExamples;
 
 /// One search with fresh state. A simulation loop should keep a [`NeighborSearch`] instead.
 ///

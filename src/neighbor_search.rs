@@ -118,7 +118,7 @@ impl NeighborSearch {
     /// ```
     /// use octocell::{NeighborSearch, Options, SimulationBox};
     /// let mut search = NeighborSearch::new();
-    /// let options = Options { skin: 0.5, ..Options::new(2.0) };
+    /// let options = Options::new(2.0).skin(0.5);
     /// let mut points = vec![[0.0; 3], [1.0, 0.0, 0.0]];
     /// for _ in 0..10 {
     ///     search.compute(&points, &SimulationBox::open(), &options).unwrap();
@@ -144,12 +144,13 @@ impl NeighborSearch {
     /// use std::ops::ControlFlow;
     /// let points = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
     /// let mut energy = 0.0;
-    /// NeighborSearch::new()
+    /// let flow = NeighborSearch::new()
     ///     .for_each_pair(&points, &SimulationBox::open(), &Options::new(1.2), |p| {
     ///         energy += 1.0 / p.distance2;
     ///         ControlFlow::Continue(())
     ///     })
     ///     .unwrap();
+    /// assert!(flow.is_continue());
     /// assert_eq!(energy, 2.0);
     /// ```
     pub fn for_each_pair<F>(

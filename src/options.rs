@@ -6,11 +6,12 @@
 /// use octocell::{neighbor_list, Algorithm, Options, SimulationBox};
 /// let points = [[0.0; 3], [1.0, 0.0, 0.0]];
 /// for algorithm in [Algorithm::Octree, Algorithm::Grid, Algorithm::BruteForce] {
-///     let list = neighbor_list(&points, &SimulationBox::open(), &Options { algorithm, ..Options::new(1.5) }).unwrap();
+///     let list = neighbor_list(&points, &SimulationBox::open(), &Options::new(1.5).algorithm(algorithm)).unwrap();
 ///     assert_eq!(list.len(), 1);
 /// }
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[non_exhaustive]
 pub enum Algorithm {
     /// Picks the one expected fastest. This is the rule, written here only (the README, the
     /// C header and the Python docs refer to it):
@@ -44,10 +45,11 @@ pub(crate) const AUTO_GRID_CELLS_PER_POINT: f64 = 8.0;
 ///
 /// ```
 /// use octocell::{neighbor_list, Algorithm, Options, SimulationBox, Traversal};
-/// let o = Options { algorithm: Algorithm::Octree, traversal: Traversal::PerParticle, ..Options::new(1.5) };
+/// let o = Options::new(1.5).algorithm(Algorithm::Octree).traversal(Traversal::PerParticle);
 /// assert_eq!(neighbor_list(&[[0.0; 3], [1.0; 3]], &SimulationBox::open(), &o).unwrap().len(), 0);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[non_exhaustive]
 pub enum Traversal {
     /// Points sorted by leaf, neighbour leaves found once per leaf, each leaf tested against
     /// itself and its half stencil. The fast form, and the default.
@@ -64,7 +66,7 @@ pub enum Traversal {
 /// ```
 /// use octocell::{neighbor_list, Layout, Options, SimulationBox};
 /// let points = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
-/// let o = Options { full: true, layout: Layout::PerAtom, ..Options::new(1.2) };
+/// let o = Options::new(1.2).full(true).layout(Layout::PerAtom);
 /// let list = neighbor_list(&points, &SimulationBox::open(), &o).unwrap();
 /// assert_eq!(list.offsets().unwrap(), &[0, 2, 3, 4]);
 /// assert_eq!(list.neighbors().unwrap(), &[1, 2, 0, 0]);
@@ -84,14 +86,17 @@ pub enum Layout {
     PerAtom,
 }
 
-/// Options of a search. Start from [`Options::new`].
+/// Options of a search. Start from [`Options::new`] and set what differs from the defaults
+/// with the setter of the same name as the field (fields will be added: the struct is
+/// `non_exhaustive`, so it cannot be written as a literal outside this crate).
 ///
 /// ```
 /// use octocell::{Algorithm, Options};
-/// let options = Options { full: true, algorithm: Algorithm::Octree, ..Options::new(2.5) };
-/// assert!(options.return_shifts && !options.return_distances);
+/// let options = Options::new(2.5).full(true).algorithm(Algorithm::Octree);
+/// assert!(options.full && options.return_shifts && !options.return_distances);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct Options {
     /// Pairs closer than this are returned.
     pub cutoff: f64,
@@ -174,4 +179,50 @@ impl Options {
             layout: Layout::Pairs,
         }
     }
+}
+
+/// One setter per field: `Options::new(c).full(true)` for `.full(true)`.
+macro_rules! setters {
+    ($($field:ident: $ty:ty),* $(,)?) => {
+        impl Options {
+            $(
+                #[doc = concat!("Sets [`", stringify!($field), "`](Self::", stringify!($field), ").")]
+                #[must_use]
+                pub fn $field(mut self, $field: $ty) -> Self {
+                    self.$field = $field;
+                    self
+                }
+            )*
+
+            /// Sets [`max_pairs`](Self::max_pairs): a bound, or `None` for none.
+            ///
+            /// ```
+            /// let o = octocell::Options::new(1.0).max_pairs(1000);
+            /// assert_eq!(o.max_pairs, Some(1000));
+            /// assert_eq!(o.max_pairs(None).max_pairs, None);
+            /// ```
+            #[must_use]
+            pub fn max_pairs(mut self, max_pairs: impl Into<Option<usize>>) -> Self {
+                self.max_pairs = max_pairs.into();
+                self
+            }
+        }
+    };
+}
+
+setters! {
+    cutoff: f64,
+    full: bool,
+    inclusive: bool,
+    algorithm: Algorithm,
+    return_shifts: bool,
+    return_distances: bool,
+    return_vectors: bool,
+    n_threads: usize,
+    traversal: Traversal,
+    skin: f64,
+    leaf_divisions: u32,
+    ghosts: usize,
+    newton: bool,
+    layout: Layout,
 }

@@ -82,15 +82,13 @@ fn system() -> impl Strategy<Value = System> {
 const ALGORITHMS: [(Algorithm, Traversal); 5] = [ALL_FORMS[0], ALL_FORMS[1], ALL_FORMS[2], ALL_FORMS[3], ALL_FORMS[4]];
 
 fn options(sys: &System, algorithm: Algorithm, traversal: Traversal, full: bool) -> Options {
-    Options {
-        full,
-        inclusive: sys.inclusive,
-        algorithm,
-        traversal,
-        return_distances: true,
-        return_vectors: true,
-        ..Options::new(sys.cutoff)
-    }
+    Options::new(sys.cutoff)
+        .full(full)
+        .inclusive(sys.inclusive)
+        .algorithm(algorithm)
+        .traversal(traversal)
+        .return_distances(true)
+        .return_vectors(true)
 }
 
 proptest! {

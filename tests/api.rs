@@ -22,7 +22,7 @@ fn bad_input_gives_a_specific_error_and_keeps_the_list() {
     let cube = SimulationBox::cubic(10.0);
     let good = [[0.0; 3], [1.0, 0.0, 0.0]];
     for (algorithm, traversal) in ALL {
-        let o = Options { algorithm, traversal, ..Options::new(1.5) };
+        let o = Options::new(1.5).algorithm(algorithm).traversal(traversal);
         let mut search = NeighborSearch::new();
         assert_eq!(search.compute(&good, &cube, &o).unwrap().len(), 1);
         let before: Vec<[u32; 2]> = search.list().pairs().to_vec();
@@ -52,7 +52,7 @@ fn bad_input_gives_a_specific_error_and_keeps_the_list() {
             (good.to_vec(), SimulationBox::cubic(1e-3), 1.5, "images"),
         ];
         for (points, simbox, cutoff, words) in cases {
-            let o = Options { cutoff, ..o };
+            let o = o.cutoff(cutoff);
             let err = search.compute(&points, &simbox, &o).unwrap_err();
             assert!(err.to_string().contains(words), "{algorithm:?}: '{err}' should say '{words}'");
             assert_eq!(search.list().pairs(), &before[..], "{algorithm:?}: list changed by '{err}'");
@@ -70,13 +70,13 @@ fn bad_input_gives_a_specific_error_and_keeps_the_list() {
 fn the_grid_refuses_a_huge_sparse_box_and_the_octree_does_not() {
     let points = [[0.0; 3], [1.0, 0.0, 0.0], [5000.0, 5000.0, 5000.0]];
     let simbox = SimulationBox::cubic(10000.0);
-    let grid = Options { algorithm: Algorithm::Grid, ..Options::new(2.0) };
+    let grid = Options::new(2.0).algorithm(Algorithm::Grid);
     match neighbor_list(&points, &simbox, &grid).unwrap_err() {
         Error::GridTooLarge { cells, .. } => assert!(cells > 1.2e11, "{cells}"),
         e => panic!("{e}"),
     }
     for algorithm in [Algorithm::Octree, Algorithm::Auto] {
-        let list = neighbor_list(&points, &simbox, &Options { algorithm, ..grid }).unwrap();
+        let list = neighbor_list(&points, &simbox, &grid.algorithm(algorithm)).unwrap();
         assert_eq!(list.len(), 1);
         assert_ne!(list.algorithm(), Algorithm::Grid);
         assert!(list.cell_bytes() < 10_000, "{}", list.cell_bytes());
@@ -88,7 +88,7 @@ fn zero_one_and_two_points() {
     let boxes = [SimulationBox::open(), SimulationBox::cubic(3.0), SimulationBox::cubic(0.7)];
     for simbox in boxes {
         for (algorithm, traversal) in ALL {
-            let o = Options { algorithm, traversal, full: true, ..Options::new(1.0) };
+            let o = Options::new(1.0).algorithm(algorithm).traversal(traversal).full(true);
             for n in 0..=2 {
                 let points: Vec<[f64; 3]> = (0..n).map(|k| [0.1 + 0.3 * k as f64, 0.2, 0.2]).collect();
                 let list = neighbor_list(&points, &simbox, &o).unwrap();
@@ -109,7 +109,7 @@ fn the_visitor_sees_the_pairs_of_the_list() {
     let simbox = SimulationBox::new([[8.0, 0.0, 0.0], [1.0, 8.0, 0.0], [-0.5, 2.0, 8.0]], [true, false, true]);
     for (algorithm, traversal) in ALL {
         for full in [false, true] {
-            let o = Options { algorithm, traversal, full, ..Options::new(1.1) };
+            let o = Options::new(1.1).algorithm(algorithm).traversal(traversal).full(full);
             let mut search = NeighborSearch::new();
             let want = oriented(search.compute(&points, &simbox, &o).unwrap());
             let mut got = Vec::new();
@@ -146,7 +146,7 @@ fn one_and_two_threads_give_the_same_list() {
     let mut lists = Vec::new();
     for algorithm in [Algorithm::Octree, Algorithm::Grid] {
         for n_threads in [1, 2, 0] {
-            let o = Options { algorithm, n_threads, return_vectors: true, ..Options::new(2.5) };
+            let o = Options::new(2.5).algorithm(algorithm).n_threads(n_threads).return_vectors(true);
             let list = neighbor_list(&points, &simbox, &o).unwrap();
             lists.push((algorithm, n_threads, list));
         }
@@ -164,7 +164,7 @@ fn one_and_two_threads_give_the_same_list() {
         }
     }
     // The per-particle form agrees on the same system.
-    let o = Options { algorithm: Algorithm::Octree, traversal: Traversal::PerParticle, ..Options::new(2.5) };
+    let o = Options::new(2.5).algorithm(Algorithm::Octree).traversal(Traversal::PerParticle);
     assert_eq!(keys(&neighbor_list(&points, &simbox, &o).unwrap()), keys(first));
 }
 
@@ -186,7 +186,7 @@ fn leaf_divisions_give_the_same_pairs_with_fewer_tests() {
             let mut tests = Vec::new();
             for divisions in 1..=4 {
                 for (algorithm, traversal) in common::ALL_FORMS {
-                    let o = Options { algorithm, traversal, leaf_divisions: divisions, ..Options::new(cutoff) };
+                    let o = Options::new(cutoff).algorithm(algorithm).traversal(traversal).leaf_divisions(divisions);
                     let list = neighbor_list(&points, &simbox, &o).unwrap();
                     assert_eq!(common::keys(&list), want, "{divisions} {algorithm:?} {traversal:?} {simbox:?}");
                     if (algorithm, traversal) == (Algorithm::Octree, Traversal::LeafPairs) {
@@ -197,7 +197,7 @@ fn leaf_divisions_give_the_same_pairs_with_fewer_tests() {
             assert!(tests[1] < tests[0], "halving the leaves should test fewer pairs: {tests:?}");
         }
     }
-    let err = neighbor_list(&[[0.0; 3]], &SimulationBox::open(), &Options { leaf_divisions: 0, ..Options::new(1.0) });
+    let err = neighbor_list(&[[0.0; 3]], &SimulationBox::open(), &Options::new(1.0).leaf_divisions(0));
     assert_eq!(err.unwrap_err(), Error::InvalidLeafDivisions(0));
 }
 
@@ -214,7 +214,7 @@ fn sorted_and_per_atom_layouts_are_the_pairs_in_order() {
         for (full, skin, ghosts) in [(false, 0.0, 0), (true, 0.0, 0), (false, 0.3, 0), (true, 0.0, 40)] {
             let (simbox, cutoff) = if ghosts > 0 { (SimulationBox::open(), 1.5) } else { (simbox, 2.6) };
             let base =
-                Options { full, skin, ghosts, return_distances: true, return_vectors: true, ..Options::new(cutoff) };
+                Options::new(cutoff).full(full).skin(skin).ghosts(ghosts).return_distances(true).return_vectors(true);
             let pairs = neighbor_list(&points, &simbox, &base).unwrap();
             let mut want: Vec<_> = (0..pairs.len())
                 .map(|r| {
@@ -224,7 +224,7 @@ fn sorted_and_per_atom_layouts_are_the_pairs_in_order() {
                 .collect();
             want.sort_by_key(|w| (w.0, w.1, w.2));
             for layout in [Layout::SortedPairs, Layout::PerAtom] {
-                let list = search.compute(&points, &simbox, &Options { layout, ..base }).unwrap();
+                let list = search.compute(&points, &simbox, &base.layout(layout)).unwrap();
                 assert_eq!((list.len(), list.layout()), (want.len(), layout));
                 let rows: Vec<u32> = match list.offsets() {
                     Some(offsets) => {
@@ -246,9 +246,8 @@ fn sorted_and_per_atom_layouts_are_the_pairs_in_order() {
                 }
             }
             // Sorted without shifts asked: the order is the same, the column absent.
-            let list = search
-                .compute(&points, &simbox, &Options { layout: Layout::SortedPairs, return_shifts: false, ..base })
-                .unwrap();
+            let list =
+                search.compute(&points, &simbox, &base.layout(Layout::SortedPairs).return_shifts(false)).unwrap();
             assert!(list.shifts().is_none());
             assert!(list.pairs().iter().zip(&want).all(|(p, w)| (p[0], p[1]) == (w.0, w.1)));
         }

@@ -74,13 +74,13 @@ fn case() -> impl Strategy<Value = Case> {
 
 fn check(case: &Case) -> Result<(), TestCaseError> {
     let simbox = SimulationBox::new(case.rows, case.periodic);
-    let options = |algorithm, traversal| Options {
-        algorithm,
-        traversal,
-        full: case.full,
-        inclusive: case.inclusive,
-        return_distances: true,
-        ..Options::new(case.cutoff)
+    let options = |algorithm, traversal| {
+        Options::new(case.cutoff)
+            .algorithm(algorithm)
+            .traversal(traversal)
+            .full(case.full)
+            .inclusive(case.inclusive)
+            .return_distances(true)
     };
     let brute = match neighbor_list(&case.points, &simbox, &options(Algorithm::BruteForce, Traversal::LeafPairs)) {
         Ok(list) => list,

@@ -50,7 +50,13 @@ fn ghost_pairs_match_the_oracle_for_every_form() {
             {
                 let mut points: Vec<[f64; 3]> = (0..n).map(|_| [0; 3].map(|_| 7.0 * rand())).collect();
                 let velocity: Vec<[f64; 3]> = (0..n).map(|_| [0; 3].map(|_| 0.04 * (rand() - 0.5))).collect();
-                let options = Options { algorithm, traversal, ghosts, newton, full, skin, ..Options::new(cutoff) };
+                let options = Options::new(cutoff)
+                    .algorithm(algorithm)
+                    .traversal(traversal)
+                    .ghosts(ghosts)
+                    .newton(newton)
+                    .full(full)
+                    .skin(skin);
                 let mut search = NeighborSearch::new();
                 for step in 0..12 {
                     let list = search.compute(&points, &SimulationBox::open(), &options).unwrap();
@@ -73,7 +79,7 @@ fn ghost_pairs_match_the_oracle_for_every_form() {
                     }
                     let mut visited = Vec::new();
                     let _ = NeighborSearch::new()
-                        .for_each_pair(&points, &SimulationBox::open(), &Options { full: false, ..options }, |p| {
+                        .for_each_pair(&points, &SimulationBox::open(), &options.full(false), |p| {
                             visited.push(orient((p.i as u32, p.j as u32)));
                             std::ops::ControlFlow::Continue(())
                         })
@@ -211,8 +217,9 @@ fn domains_with_ghost_layers_give_the_serial_list_once_with_newton() {
                 for (d, domain) in domains.iter().enumerate() {
                     let local = domain.positions(moving, &rows);
                     let ghosts = local.len() - domain.owned;
-                    let options = Options { algorithm, traversal, ghosts, skin: skins[d], ..Options::new(cutoff) };
-                    let with = Options { newton: true, ..options };
+                    let options =
+                        Options::new(cutoff).algorithm(algorithm).traversal(traversal).ghosts(ghosts).skin(skins[d]);
+                    let with = options.newton(true);
                     let list = on[d].compute(&local, &SimulationBox::open(), &with).unwrap();
                     union_on.extend(global_pairs(domain, list.pairs()));
                     let list = off[d].compute(&local, &SimulationBox::open(), &options).unwrap();
@@ -238,15 +245,15 @@ fn domains_with_ghost_layers_give_the_serial_list_once_with_newton() {
 fn bad_ghost_input_is_refused_and_keeps_the_list() {
     let points = [[0.0; 3], [0.5, 0.0, 0.0], [1.0, 0.0, 0.0]];
     let mut search = NeighborSearch::new();
-    let good = Options { ghosts: 1, ..Options::new(0.7) };
+    let good = Options::new(0.7).ghosts(1);
     assert_eq!(search.compute(&points, &SimulationBox::open(), &good).unwrap().len(), 2);
-    let too_many = Options { ghosts: 4, ..good };
+    let too_many = good.ghosts(4);
     let err = search.compute(&points, &SimulationBox::open(), &too_many).unwrap_err();
     assert_eq!(err, Error::TooManyGhosts { ghosts: 4, points: 3 });
     assert_eq!(err.to_string(), "4 ghosts asked for among only 3 points");
     let err = search.compute(&points, &SimulationBox::cubic(10.0), &good).unwrap_err();
     assert_eq!(err, Error::GhostsInPeriodicBox);
-    let verlet = Options { skin: 0.2, ..too_many };
+    let verlet = too_many.skin(0.2);
     assert!(search.compute(&points, &SimulationBox::open(), &verlet).is_err());
     assert_eq!(search.list().len(), 2, "the list of the last good call is kept");
     let mut visited = 0;
@@ -267,11 +274,11 @@ fn ghosts_on_two_threads_match_the_oracle() {
     let points: Vec<[f64; 3]> = (0..n).map(|_| [0; 3].map(|_| 40.0 * rand())).collect();
     for (newton, skin) in [(false, 0.0), (true, 0.4)] {
         let want = oracle(&points, 8_000, newton, 1.5);
-        let options = Options { ghosts: 8_000, newton, skin, n_threads: 2, ..Options::new(1.5) };
+        let options = Options::new(1.5).ghosts(8_000).newton(newton).skin(skin).n_threads(2);
         for algorithm in [octocell::Algorithm::Octree, octocell::Algorithm::Grid] {
             let mut search = NeighborSearch::new();
             for _ in 0..2 {
-                let list = search.compute(&points, &SimulationBox::open(), &Options { algorithm, ..options }).unwrap();
+                let list = search.compute(&points, &SimulationBox::open(), &options.algorithm(algorithm)).unwrap();
                 let n_local = (n - 8_000) as u32;
                 let mut got: Vec<(u32, u32)> = list
                     .pairs()

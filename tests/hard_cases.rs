@@ -19,14 +19,12 @@ fn run(
     inclusive: bool,
     form: (Algorithm, Traversal),
 ) -> Result<NeighborList, Error> {
-    let o = Options {
-        algorithm: form.0,
-        traversal: form.1,
-        inclusive,
-        return_distances: true,
-        return_vectors: true,
-        ..Options::new(cutoff)
-    };
+    let o = Options::new(cutoff)
+        .algorithm(form.0)
+        .traversal(form.1)
+        .inclusive(inclusive)
+        .return_distances(true)
+        .return_vectors(true);
     neighbor_list(points, simbox, &o)
 }
 

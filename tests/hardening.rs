@@ -23,7 +23,7 @@ fn open_pairs(points: &[[f64; 3]], cutoff: f64, scale: f64) -> Vec<(u32, u32, f6
 }
 
 fn sorted_pairs(points: &[[f64; 3]], options: &Options) -> Vec<(u32, u32, f64)> {
-    let options = Options { return_distances: true, ..*options };
+    let options = (*options).return_distances(true);
     let list = neighbor_list(points, &SimulationBox::open(), &options).unwrap();
     let mut got: Vec<_> =
         list.pairs().iter().zip(list.distances().unwrap()).map(|(&[i, j], &d)| (i.min(j), i.max(j), d)).collect();
@@ -61,7 +61,7 @@ fn distances_at_extreme_scales_are_exact() {
         let cutoff = (0.8 * cutoff_scale).max(MIN_CUTOFF);
         let want = open_pairs(&points, cutoff, scale);
         for algorithm in [Algorithm::Octree, Algorithm::Grid, Algorithm::BruteForce] {
-            let got = sorted_pairs(&points, &Options { algorithm, ..Options::new(cutoff) });
+            let got = sorted_pairs(&points, &Options::new(cutoff).algorithm(algorithm));
             assert_eq!(got.len(), want.len(), "scale {scale:e} {algorithm:?}");
             for (g, w) in got.iter().zip(&want) {
                 assert_eq!((g.0, g.1), (w.0, w.1), "scale {scale:e}");
@@ -79,10 +79,9 @@ fn huge_boxes_are_overflow_or_leaves_not_singular() {
     let scale = 2f64.powi(500);
     let unit: Vec<[f64; 3]> = cloud(300, 0.25, 5).iter().map(|p| p.map(|c| c + 0.5)).collect();
     let big: Vec<[f64; 3]> = unit.iter().map(|p| p.map(|c| c * scale)).collect();
-    let options = Options { return_distances: true, ..Options::new(0.15) };
+    let options = Options::new(0.15).return_distances(true);
     let small = neighbor_list(&unit, &SimulationBox::cubic(1.0), &options).unwrap();
-    let large =
-        neighbor_list(&big, &SimulationBox::cubic(scale), &Options { cutoff: 0.15 * scale, ..options }).unwrap();
+    let large = neighbor_list(&big, &SimulationBox::cubic(scale), &options.cutoff(0.15 * scale)).unwrap();
     let rows = |l: &octocell::NeighborList, s: f64| {
         let mut r: Vec<_> = (0..l.len())
             .map(|n| (l.pairs()[n], l.shifts().unwrap()[n], (l.distances().unwrap()[n] / s).to_bits()))
@@ -111,7 +110,7 @@ fn huge_boxes_are_overflow_or_leaves_not_singular() {
 
 #[test]
 fn cutoff_plus_skin_out_of_range_is_reported_as_such() {
-    let options = Options { skin: 5e153, ..Options::new(5e153) };
+    let options = Options::new(5e153).skin(5e153);
     let err = NeighborSearch::new().compute(&[[0.0; 3]], &SimulationBox::open(), &options).unwrap_err();
     assert_eq!(err, Error::SkinOutOfRange { cutoff: 5e153, skin: 5e153 });
     assert!(err.to_string().contains("skin"), "{err}");
@@ -127,8 +126,7 @@ fn max_pairs_refuses_and_the_next_call_works() {
     assert!(before > 0);
     for algorithm in [Algorithm::Octree, Algorithm::Grid, Algorithm::BruteForce] {
         for (threads, full) in [(1, false), (2, true)] {
-            let options =
-                Options { algorithm, max_pairs: Some(100_000), n_threads: threads, full, ..Options::new(1.0) };
+            let options = Options::new(1.0).algorithm(algorithm).max_pairs(100_000).n_threads(threads).full(full);
             let err = search.compute(&same, &SimulationBox::open(), &options).unwrap_err();
             assert_eq!(err, Error::TooManyPairs { limit: 100_000 });
             assert!(search.list().is_empty());
@@ -137,11 +135,11 @@ fn max_pairs_refuses_and_the_next_call_works() {
         }
     }
     // A limit the list fits in is no limit; with a skin it bounds the filtered list only.
-    let exact = Options { max_pairs: Some(before), ..Options::new(1.0) };
+    let exact = Options::new(1.0).max_pairs(before);
     assert_eq!(search.compute(&few, &SimulationBox::open(), &exact).unwrap().len(), before);
-    let skin = Options { skin: 0.5, max_pairs: Some(before), ..Options::new(1.0) };
+    let skin = Options::new(1.0).skin(0.5).max_pairs(before);
     assert_eq!(search.compute(&few, &SimulationBox::open(), &skin).unwrap().len(), before);
-    let tight = Options { max_pairs: Some(before - 1), ..skin };
+    let tight = skin.max_pairs(before - 1);
     assert_eq!(
         search.compute(&few, &SimulationBox::open(), &tight).unwrap_err(),
         Error::TooManyPairs { limit: before - 1 }
@@ -158,7 +156,7 @@ fn threads_now() -> usize {
 fn small_inputs_start_no_threads_whatever_n_threads_says() {
     let before = threads_now();
     let points = cloud(3, 1.0, 1);
-    let options = Options { n_threads: 10_000, ..Options::new(1.0) };
+    let options = Options::new(1.0).n_threads(10_000);
     let mut search = NeighborSearch::new();
     for _ in 0..3 {
         search.compute(&points, &SimulationBox::cubic(4.0), &options).unwrap();
@@ -175,7 +173,7 @@ fn a_cutoff_many_times_the_box_gathers_its_images_in_batches() {
     let points: Vec<[f64; 3]> = (0..300).map(|_| [0; 3].map(|_| rng.random::<f64>())).collect();
     let simbox = SimulationBox::new([[1.0, 0.0, 0.0], [0.2, 1.0, 0.0], [0.1, 0.3, 1.0]], [true; 3]);
     let keys = |algorithm| {
-        let list = neighbor_list(&points, &simbox, &Options { algorithm, ..Options::new(3.2) }).unwrap();
+        let list = neighbor_list(&points, &simbox, &Options::new(3.2).algorithm(algorithm)).unwrap();
         let mut keys: Vec<_> = list
             .pairs()
             .iter()

@@ -73,7 +73,8 @@ fn reported_bytes_are_what_the_search_holds() {
     for (algorithm, traversal) in FORMS {
         let points = if algorithm == Algorithm::BruteForce { &small } else { &large };
         for n_threads in [1, 2] {
-            let options = Options { algorithm, traversal, n_threads, return_distances: true, ..Options::new(2.5) };
+            let options =
+                Options::new(2.5).algorithm(algorithm).traversal(traversal).n_threads(n_threads).return_distances(true);
             let before = HELD.load(Relaxed);
             let mut search = NeighborSearch::new();
             let list = search.compute(points, &simbox, &options).unwrap();
@@ -102,7 +103,7 @@ fn octree_cells_follow_the_points_and_grid_cells_the_box() {
         let simbox = SimulationBox::cubic(side);
         let mut row = Vec::new();
         for algorithm in [Algorithm::Octree, Algorithm::Grid] {
-            let options = Options { algorithm, n_threads: 1, ..Options::new(2.5) };
+            let options = Options::new(2.5).algorithm(algorithm).n_threads(1);
             row.push(NeighborSearch::new().compute(&points, &simbox, &options).unwrap().cell_bytes());
         }
         bytes.push(row);
@@ -120,7 +121,7 @@ fn a_repeated_search_allocates_nothing() {
     let simbox = SimulationBox::cubic(400.0);
     for (algorithm, traversal) in FORMS {
         let options =
-            Options { algorithm, traversal, n_threads: 1, full: true, return_vectors: true, ..Options::new(2.5) };
+            Options::new(2.5).algorithm(algorithm).traversal(traversal).n_threads(1).full(true).return_vectors(true);
         let mut search = NeighborSearch::new();
         let moved: Vec<[f64; 3]> = points.iter().map(|p| [p[0] + 0.01, p[1], p[2] - 0.01]).collect();
         // Once through both configurations: the buffers reach the larger of their sizes.

@@ -28,15 +28,13 @@ fn ballistic_trajectories_match_brute_force_at_every_step() {
                 let mut points: Vec<[f64; 3]> = (0..n).map(|_| [0; 3].map(|_| 6.0 * rand())).collect();
                 let velocity: Vec<[f64; 3]> = (0..n).map(|_| [0; 3].map(|_| 0.06 * (rand() - 0.5))).collect();
                 let full = (p + f + s) % 2 == 1;
-                let options = Options {
-                    algorithm,
-                    traversal,
-                    skin,
-                    full,
-                    return_distances: true,
-                    return_vectors: true,
-                    ..Options::new(cutoff)
-                };
+                let options = Options::new(cutoff)
+                    .algorithm(algorithm)
+                    .traversal(traversal)
+                    .skin(skin)
+                    .full(full)
+                    .return_distances(true)
+                    .return_vectors(true);
                 let mut search = NeighborSearch::new();
                 let steps = 40;
                 for step in 0..steps {
@@ -92,7 +90,7 @@ fn lennard_jones_trajectory_matches_brute_force_at_every_step() {
     let n = x.len();
     let mut v: Vec<[f64; 3]> = (0..n).map(|_| [0; 3].map(|_| 2.0 * (rand() - 0.5))).collect();
     let (cutoff, skin, dt) = (2.5, 0.3, 0.004);
-    let options = Options { skin, ..Options::new(cutoff) };
+    let options = Options::new(cutoff).skin(skin);
     let mut search = NeighborSearch::new();
     let forces = |x: &[[f64; 3]], search: &mut NeighborSearch| {
         let mut f = vec![[0.0; 3]; x.len()];
@@ -137,7 +135,7 @@ fn a_changed_box_or_a_wrapped_point_forces_a_build() {
     let mut rng = StdRng::seed_from_u64(3);
     let mut rand = move || rng.random::<f64>();
     let points: Vec<[f64; 3]> = (0..200).map(|_| [0; 3].map(|_| 5.0 * rand())).collect();
-    let options = Options { skin: 0.5, ..Options::new(1.0) };
+    let options = Options::new(1.0).skin(0.5);
     let mut search = NeighborSearch::new();
     let cube = SimulationBox::cubic(5.0);
     search.compute(&points, &cube, &options).unwrap();
@@ -154,7 +152,7 @@ fn a_changed_box_or_a_wrapped_point_forces_a_build() {
     assert!(list.rebuilt());
     assert_eq!(keys(list), naive_pairs(&wrapped, &smaller, 1.0, false));
     // Changing only the output columns, `full` or `inclusive` reuses the candidates.
-    let other = Options { full: true, inclusive: true, return_distances: true, ..options };
+    let other = options.full(true).inclusive(true).return_distances(true);
     let list = search.compute(&wrapped, &smaller, &other).unwrap();
     assert!(!list.rebuilt());
     assert_eq!(list.len(), 2 * naive_pairs(&wrapped, &smaller, 1.0, true).len());
@@ -164,7 +162,7 @@ fn a_changed_box_or_a_wrapped_point_forces_a_build() {
 #[test]
 fn bad_input_on_a_reused_list_is_refused_and_keeps_the_list() {
     let points = vec![[0.0; 3], [0.5, 0.0, 0.0], [3.0, 0.0, 0.0]];
-    let options = Options { skin: 0.2, ..Options::new(1.0) };
+    let options = Options::new(1.0).skin(0.2);
     let mut search = NeighborSearch::new();
     let open = SimulationBox::open();
     assert_eq!(search.compute(&points, &open, &options).unwrap().len(), 1);
@@ -173,12 +171,12 @@ fn bad_input_on_a_reused_list_is_refused_and_keeps_the_list() {
     let err = search.compute(&bad, &open, &options).unwrap_err();
     assert!(matches!(err, Error::NonFinitePosition { index: 2, axis: 1, .. }), "{err}");
     for skin in [-0.1, f64::NAN, f64::INFINITY] {
-        let err = search.compute(&points, &open, &Options { skin, ..options }).unwrap_err();
+        let err = search.compute(&points, &open, &options.skin(skin)).unwrap_err();
         assert!(matches!(err, Error::InvalidSkin(_)), "{err}");
         assert!(err.to_string().contains("skin"));
     }
     // A negative cutoff is refused even when cutoff + skin would be positive.
-    let err = search.compute(&points, &open, &Options { cutoff: -0.1, skin: 1.0, ..options }).unwrap_err();
+    let err = search.compute(&points, &open, &options.cutoff(-0.1).skin(1.0)).unwrap_err();
     assert_eq!(err, Error::InvalidCutoff(-0.1));
     let list = search.list();
     assert_eq!(list.pairs().len(), 1);

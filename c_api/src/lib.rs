@@ -28,6 +28,7 @@ pub const OCTOCELL_VERSION_MINOR: u32 = 2;
 pub const OCTOCELL_VERSION_PATCH: u32 = 0;
 
 /// The decimal number `digits` (a version component of Cargo.toml), at compile time.
+#[allow(dead_code)] // used only by the assertion below, which rustc before 1.87 does not count
 const fn decimal(digits: &str) -> u32 {
     let bytes = digits.as_bytes();
     let mut value = 0;
@@ -278,6 +279,8 @@ fn status_of(error: &Error) -> octocell_status {
         Error::TooManyImages { .. } => OCTOCELL_TOO_MANY_IMAGES,
         Error::TooManyPairs { .. } => OCTOCELL_TOO_MANY_PAIRS,
         Error::OutOfMemory { .. } => OCTOCELL_OUT_OF_MEMORY,
+        // A kind of error the crate added and this ABI has no code for yet.
+        _ => OCTOCELL_INTERNAL_ERROR,
     }
 }
 
@@ -350,7 +353,7 @@ pub extern "C" fn octocell_options_default(cutoff: f64) -> octocell_options {
             Algorithm::Octree => octocell_algorithm::OCTOCELL_OCTREE,
             Algorithm::Grid => octocell_algorithm::OCTOCELL_GRID,
             Algorithm::BruteForce => octocell_algorithm::OCTOCELL_BRUTE_FORCE,
-            Algorithm::Auto => octocell_algorithm::OCTOCELL_AUTO,
+            _ => octocell_algorithm::OCTOCELL_AUTO,
         },
         return_shifts: o.return_shifts,
         return_distances: o.return_distances,
@@ -359,6 +362,7 @@ pub extern "C" fn octocell_options_default(cutoff: f64) -> octocell_options {
         traversal: match o.traversal {
             Traversal::LeafPairs => octocell_traversal::OCTOCELL_LEAF_PAIRS,
             Traversal::PerParticle => octocell_traversal::OCTOCELL_PER_PARTICLE,
+            _ => octocell_traversal::OCTOCELL_LEAF_PAIRS,
         },
         skin: o.skin,
         leaf_divisions: o.leaf_divisions,
@@ -505,23 +509,21 @@ unsafe fn convert<'a>(
         }
     };
     let max_pairs = field!(options, max_pairs as usize);
-    let options = Options {
-        cutoff: field!(options, cutoff as f64),
-        full: flag(field!(options, full as u8)),
-        inclusive: flag(field!(options, inclusive as u8)),
-        algorithm,
-        return_shifts: flag(field!(options, return_shifts as u8)),
-        return_distances: flag(field!(options, return_distances as u8)),
-        return_vectors: flag(field!(options, return_vectors as u8)),
-        n_threads: field!(options, n_threads as u32) as usize,
-        traversal,
-        skin: field!(options, skin as f64),
-        leaf_divisions: field!(options, leaf_divisions as u32),
-        ghosts: field!(options, ghosts as usize),
-        newton: flag(field!(options, newton as u8)),
-        max_pairs: (max_pairs != 0).then_some(max_pairs),
-        layout,
-    };
+    let options = Options::new(field!(options, cutoff as f64))
+        .full(flag(field!(options, full as u8)))
+        .inclusive(flag(field!(options, inclusive as u8)))
+        .algorithm(algorithm)
+        .return_shifts(flag(field!(options, return_shifts as u8)))
+        .return_distances(flag(field!(options, return_distances as u8)))
+        .return_vectors(flag(field!(options, return_vectors as u8)))
+        .n_threads(field!(options, n_threads as u32) as usize)
+        .traversal(traversal)
+        .skin(field!(options, skin as f64))
+        .leaf_divisions(field!(options, leaf_divisions as u32))
+        .ghosts(field!(options, ghosts as usize))
+        .newton(flag(field!(options, newton as u8)))
+        .max_pairs((max_pairs != 0).then_some(max_pairs))
+        .layout(layout);
     let points: Cow<'a, [[f64; 3]]> = if n_points == 0 {
         Cow::Borrowed(&[])
     } else if points.align_offset(std::mem::align_of::<f64>()) != 0 {
@@ -674,7 +676,7 @@ pub unsafe extern "C" fn octocell_visit_pairs(
             Ok(v) => v,
             Err(status) => return status,
         };
-        let options = Options { skin: 0.0, ..options };
+        let options = options.skin(0.0);
         let result = NeighborSearch::new().for_each_pair(&points, &simbox, &options, |p| {
             // SAFETY: the caller's callback, called as its type documents; `shift` and
             // `vector` point to 3 values each that live through the call.

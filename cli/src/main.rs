@@ -177,19 +177,17 @@ fn run(args: Args) -> Result<(), String> {
         _ => None,
     };
 
-    let mut options = Options {
-        full: args.full,
-        inclusive: args.inclusive,
-        return_distances: columns.contains(&Column::Distance),
-        return_vectors: columns.contains(&Column::Vector),
-        n_threads: args.threads,
-        skin: args.skin,
-        traversal: match args.traversal {
+    let mut options = Options::new(cutoff)
+        .full(args.full)
+        .inclusive(args.inclusive)
+        .return_distances(columns.contains(&Column::Distance))
+        .return_vectors(columns.contains(&Column::Vector))
+        .n_threads(args.threads)
+        .skin(args.skin)
+        .traversal(match args.traversal {
             TraversalArg::LeafPairs => Traversal::LeafPairs,
             TraversalArg::PerParticle => Traversal::PerParticle,
-        },
-        ..Options::new(cutoff)
-    };
+        });
     let algorithms = if args.demo && matches!(args.algorithm, AlgorithmArg::Auto) {
         vec![Algorithm::Octree, Algorithm::Grid]
     } else {

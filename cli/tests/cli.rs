@@ -26,7 +26,7 @@ fn octocell(args: &[&str]) -> (bool, String, String) {
 
 /// Sorted (min, max, |S|) triples: enough to compare lists that may orient pairs differently.
 fn expected(simbox: &SimulationBox, cutoff: f64) -> Vec<(u32, u32, [i32; 3])> {
-    let o = Options { algorithm: Algorithm::BruteForce, ..Options::new(cutoff) };
+    let o = Options::new(cutoff).algorithm(Algorithm::BruteForce);
     let list = neighbor_list(&POINTS, simbox, &o).unwrap();
     let mut v: Vec<_> =
         list.pairs().iter().zip(list.shifts().unwrap()).map(|(p, s)| canonical(p[0], p[1], *s)).collect();

@@ -177,11 +177,8 @@ fn main() {
     let mut v = thermal_velocities(n, temperature);
     let mut f = vec![[0.0; 3]; n];
     let skin = if args.policy == Policy::Every { 0.0 } else { args.skin };
-    let options = Options {
-        skin: if args.policy == Policy::Check { skin } else { 0.0 },
-        n_threads: args.threads,
-        ..Options::new(CUTOFF)
-    };
+    let options =
+        Options::new(CUTOFF).skin(if args.policy == Policy::Check { skin } else { 0.0 }).n_threads(args.threads);
     let mut search = NeighborSearch::new();
     let mut exact = NeighborSearch::new();
     let mut fixed: Option<FixedList> = None;
@@ -204,7 +201,7 @@ fn main() {
             }
             Policy::Interval(every) => {
                 if step % every == 0 || fixed.is_none() {
-                    let build = Options { cutoff: CUTOFF + skin, n_threads: args.threads, ..Options::new(CUTOFF) };
+                    let build = Options::new(CUTOFF).cutoff(CUTOFF + skin).n_threads(args.threads);
                     let list = search.compute(x, &simbox, &build).expect("valid system");
                     let shifts = list.shifts().expect("shifts");
                     let vector = |s: [i32; 3]| [0, 1, 2].map(|c| (0..3).map(|k| s[k] as f64 * rows[k][c]).sum::<f64>());

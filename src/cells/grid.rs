@@ -11,7 +11,7 @@ use std::ops::ControlFlow;
 ///
 /// ```
 /// use octocell::{neighbor_list, Algorithm, Error, Options, SimulationBox};
-/// let o = Options { algorithm: Algorithm::Grid, ..Options::new(1.0) };
+/// let o = Options::new(1.0).algorithm(Algorithm::Grid);
 /// let err = neighbor_list(&[[0.0; 3], [1e4; 3]], &SimulationBox::open(), &o).unwrap_err();
 /// assert!(matches!(err, Error::GridTooLarge { limit: octocell::GRID_CELL_LIMIT, .. }));
 /// ```

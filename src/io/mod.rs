@@ -164,6 +164,7 @@ impl StructureFile {
     /// let mut file = octocell::io::StructureFile::open("run.lammpstrj", "").unwrap();
     /// for step in 0..file.len() {
     ///     let system = file.read(step).unwrap();
+    ///     println!("frame {step}: {} points", system.points.len());
     /// }
     /// ```
     pub fn open(path: impl AsRef<Path>, format: &str) -> Result<StructureFile, ReadError> {
@@ -283,7 +284,10 @@ fn check_cell(path: &Path, step: usize, system: &System) -> Result<(), ReadError
 /// As [`StructureFile::open`] and [`StructureFile::read`].
 ///
 /// ```no_run
+/// use octocell::{neighbor_list, Options};
 /// let (points, simbox) = octocell::io::read_system("droplet.xyz", "").unwrap();
+/// let list = neighbor_list(&points, &simbox, &Options::new(2.5)).unwrap();
+/// println!("{} pairs", list.len());
 /// ```
 pub fn read_system(path: impl AsRef<Path>, format: &str) -> Result<(Vec<[f64; 3]>, SimulationBox), ReadError> {
     let system = StructureFile::open(path, format)?.read(0)?;

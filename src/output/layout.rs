@@ -91,8 +91,11 @@ fn sort_rows(list: &mut NeighborList, layout: Layout, n_points: usize) -> Result
 /// Whether the rows are in (i, j, S) order already: a Verlet list's half candidates are
 /// sorted when they are built, and the filter keeps their order.
 fn in_order(b: &PairBuffers) -> bool {
-    let key = |r: usize| (b.pairs[r], b.shifts[r]);
-    (1..b.pairs.len()).all(|r| key(r - 1) <= key(r))
+    let key = |p: [u32; 2]| (p[0] as u64) << 32 | p[1] as u64;
+    b.pairs.windows(2).enumerate().all(|(r, w)| {
+        let (first, second) = (key(w[0]), key(w[1]));
+        first < second || (first == second && b.shifts[r] <= b.shifts[r + 1])
+    })
 }
 
 /// The radix sort: `offsets` (n_points + 1) is scratch here.

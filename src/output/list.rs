@@ -325,7 +325,7 @@ impl<F: FnMut(Pair) -> ControlFlow<()>> PairSink for VisitorSink<F> {
 /// ```
 /// use octocell::{neighbor_list, Options, SimulationBox};
 /// let points = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [5.0, 0.0, 0.0]];
-/// let options = Options { return_distances: true, ..Options::new(1.5) };
+/// let options = Options::new(1.5).return_distances(true);
 /// let list = neighbor_list(&points, &SimulationBox::open(), &options).unwrap();
 /// assert_eq!(list.len(), 1);
 /// assert_eq!(list.distances().unwrap(), &[1.0]);
@@ -396,7 +396,7 @@ impl NeighborList {
     ///
     /// ```
     /// # use octocell::*;
-    /// let o = Options { layout: Layout::PerAtom, ..Options::new(1.0) };
+    /// let o = Options::new(1.0).layout(Layout::PerAtom);
     /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0]], &SimulationBox::open(), &o).unwrap();
     /// assert_eq!(list.offsets().unwrap(), &[0, 1, 1]); // the half list holds 0-1 once, under 0
     /// ```
@@ -409,7 +409,7 @@ impl NeighborList {
     ///
     /// ```
     /// # use octocell::*;
-    /// let o = Options { layout: Layout::PerAtom, ..Options::new(1.0) };
+    /// let o = Options::new(1.0).layout(Layout::PerAtom);
     /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0]], &SimulationBox::open(), &o).unwrap();
     /// assert_eq!(list.neighbors().unwrap(), &[1]);
     /// ```
@@ -444,7 +444,7 @@ impl NeighborList {
     ///
     /// ```
     /// # use octocell::*;
-    /// let o = Options { return_vectors: true, full: true, ..Options::new(1.0) };
+    /// let o = Options::new(1.0).return_vectors(true).full(true);
     /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0]], &SimulationBox::open(), &o).unwrap();
     /// assert_eq!(list.vectors().unwrap().len(), 2);
     /// ```
@@ -500,7 +500,7 @@ impl NeighborList {
     ///
     /// ```
     /// # use octocell::*;
-    /// let o = Options { algorithm: Algorithm::Grid, ..Options::new(1.0) };
+    /// let o = Options::new(1.0).algorithm(Algorithm::Grid);
     /// let list = neighbor_list(&[[0.0; 3]], &SimulationBox::open(), &o).unwrap();
     /// assert_eq!(list.algorithm(), Algorithm::Grid);
     /// ```
@@ -526,7 +526,7 @@ impl NeighborList {
     ///
     /// ```
     /// # use octocell::*;
-    /// let o = Options { algorithm: Algorithm::Octree, ..Options::new(1.0) };
+    /// let o = Options::new(1.0).algorithm(Algorithm::Octree);
     /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0], [1.5, 0.0, 0.0]], &SimulationBox::open(), &o).unwrap();
     /// assert_eq!((list.len(), list.distance_tests()), (1, 3));
     /// ```
@@ -539,7 +539,7 @@ impl NeighborList {
     ///
     /// ```
     /// # use octocell::*;
-    /// let o = Options { algorithm: Algorithm::Octree, ..Options::new(1.0) };
+    /// let o = Options::new(1.0).algorithm(Algorithm::Octree);
     /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0], [1.5, 0.0, 0.0]], &SimulationBox::open(), &o).unwrap();
     /// assert_eq!(list.leaf_visits(), 3); // two leaves, and one of them meets the other
     /// ```

@@ -60,14 +60,12 @@ impl Comparison {
     fn measure(&mut self, s: &Solver, threads: usize) -> Vec<(f64, usize)> {
         let mut out = Vec::new();
         for (algorithm, traversal, search) in &mut self.searches {
-            let options = Options {
-                algorithm: *algorithm,
-                traversal: *traversal,
-                return_shifts: false,
-                return_vectors: true,
-                n_threads: threads,
-                ..Options::new(s.re)
-            };
+            let options = Options::new(s.re)
+                .algorithm(*algorithm)
+                .traversal(*traversal)
+                .return_shifts(false)
+                .return_vectors(true)
+                .n_threads(threads);
             let start = Instant::now();
             match search.compute(&s.x, &s.simbox, &options) {
                 Ok(list) => out.push((1e3 * start.elapsed().as_secs_f64(), list.cell_bytes())),

@@ -117,14 +117,12 @@ impl Solver {
             "grid" => Algorithm::Grid,
             _ => Algorithm::Auto,
         };
-        let options = Options {
-            algorithm,
-            skin: scene.search.skin * dx,
-            return_shifts: false,
-            return_vectors: true,
-            n_threads: threads,
-            ..Options::new(re)
-        };
+        let options = Options::new(re)
+            .algorithm(algorithm)
+            .skin(scene.search.skin * dx)
+            .return_shifts(false)
+            .return_vectors(true)
+            .n_threads(threads);
         let mut moving = vec![false; scene.wall.len()];
         if let Some(m) = &e.moving_walls {
             for (b, w) in scene.wall.iter().enumerate() {

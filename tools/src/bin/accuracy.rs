@@ -60,7 +60,7 @@ fn best_ms(repeat: usize, mut f: impl FnMut()) -> f64 {
 /// float32 against float64 on the candidates of a slightly larger cutoff: the pairs each
 /// precision accepts and the time of the distance tests alone.
 fn precision(name: &str, x: &[[f64; 3]], simbox: &SimulationBox, cutoff: f64) {
-    let o = Options { cutoff: cutoff * 1.05, n_threads: 1, algorithm: Algorithm::Octree, ..Options::new(cutoff) };
+    let o = Options::new(cutoff).cutoff(cutoff * 1.05).n_threads(1).algorithm(Algorithm::Octree);
     let candidates = neighbor_list(x, simbox, &o).unwrap();
     let rows = simbox.rows();
     let shift_of = |s: [i32; 3]| [0, 1, 2].map(|c| (0..3).map(|k| s[k] as f64 * rows[k][c]).sum::<f64>());
@@ -102,7 +102,7 @@ fn precision(name: &str, x: &[[f64; 3]], simbox: &SimulationBox, cutoff: f64) {
 fn leaf_side(name: &str, x: &[[f64; 3]], simbox: &SimulationBox, cutoff: f64) {
     for divisions in [1, 2] {
         for algorithm in [Algorithm::Octree, Algorithm::Grid] {
-            let o = Options { n_threads: 1, algorithm, leaf_divisions: divisions, ..Options::new(cutoff) };
+            let o = Options::new(cutoff).n_threads(1).algorithm(algorithm).leaf_divisions(divisions);
             let mut search = NeighborSearch::new();
             let ms = best_ms(5, || {
                 search.compute(x, simbox, &o).unwrap();

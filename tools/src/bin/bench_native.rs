@@ -77,7 +77,7 @@ fn main() {
                 _ => Algorithm::Auto,
             };
             let simbox = SimulationBox::new(system.rows, system.periodic);
-            let options = Options { algorithm, n_threads: threads, ..Options::new(system.cutoff) };
+            let options = Options::new(system.cutoff).algorithm(algorithm).n_threads(threads);
             let mut search = NeighborSearch::new();
             for _ in 0..repeats {
                 let t = Instant::now();
@@ -93,7 +93,7 @@ fn main() {
             let ran = format!("{:?}", list.algorithm()).to_lowercase();
             let (cell, bytes, tests) = (list.cell_bytes(), list.search_bytes(), list.distance_tests());
             let inclusive = NeighborSearch::new()
-                .compute(&system.points, &simbox, &Options { inclusive: true, ..options })
+                .compute(&system.points, &simbox, &options.inclusive(true))
                 .map(|l| l.len())
                 .unwrap_or(0);
             extra = format!(

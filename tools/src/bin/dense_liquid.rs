@@ -39,7 +39,7 @@ fn main() {
     let rounds: usize = std::env::args().nth(1).and_then(|r| r.parse().ok()).unwrap_or(15);
     for _ in 0..rounds {
         for (k, &(algorithm, n_threads)) in configs.iter().enumerate() {
-            let options = Options { algorithm, n_threads, ..Options::new(2.5) };
+            let options = Options::new(2.5).algorithm(algorithm).n_threads(n_threads);
             let t = Instant::now();
             searches[k].compute(&points, &simbox, &options).unwrap();
             times[k].push(t.elapsed().as_secs_f64() * 1e3);

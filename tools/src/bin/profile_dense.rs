@@ -25,8 +25,8 @@ fn main() {
         }
     }
     let simbox = SimulationBox::cubic(m as f64 * a);
-    let full = Options { algorithm: Algorithm::Octree, n_threads: 1, ..Options::new(2.5) };
-    let pairs_only = Options { return_shifts: false, ..full };
+    let full = Options::new(2.5).algorithm(Algorithm::Octree).n_threads(1);
+    let pairs_only = full.return_shifts(false);
     let mut searches: Vec<NeighborSearch> = (0..3).map(|_| NeighborSearch::new()).collect();
     let mut best = [f64::INFINITY; 3];
     let mut visited = 0u64;
