@@ -39,6 +39,17 @@ FUZZ_SECONDS=${FUZZ_SECONDS:-120} cargo test --release --test fuzz -- --ignored 
 step "docs"
 RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
 
+step "crates: cargo package of octocell, octocell-c and octocell-cli, without a warning"
+# All three packed together (octocell-c and the tool depend on the unpublished octocell); the
+# library and the C ABI are then built from their packages. The tool's package is not built
+# here: that is a debug build of chemfiles' C++ core (7.5 minutes), done by hand.
+packaged=$(cargo package --allow-dirty --no-verify -p octocell -p octocell-c -p octocell-cli 2>&1)
+if echo "$packaged" | grep -q "^warning"; then echo "$packaged"; exit 1; fi
+cargo package --quiet --allow-dirty -p octocell -p octocell-c 2>&1 | (! grep "^warning")
+for crate in octocell octocell-c octocell-cli; do
+    echo "$crate: $(tar tzf "target/package/$crate-$(sed -n 's/^version = "\(.*\)"/\1/p' Cargo.toml | head -1).crate" | sed 's|^[^/]*/||' | grep -v '^$' | tr '\n' ' ')"
+done
+
 step "Miri over the C shims (cargo +nightly miri test -p octocell-c --lib)"
 if ! rustup toolchain list | grep -q '^nightly'; then
     rustup toolchain install nightly --profile minimal --component miri --component rust-src
@@ -62,6 +73,9 @@ step "Python front end (pip install of python/, then pytest: ASE, vesin, the whe
 python3 -m pip install -q --disable-pip-version-check ./python
 python3 -m pytest -q tests/python -p no:cacheprovider
 python3 -m pytest -q --doctest-modules --pyargs octocell -p no:cacheprovider
+
+step "README examples (Python and C; the Rust ones ran as doctests)"
+python3 scripts/readme_examples.py
 
 step "reference comparison with ASE and LAMMPS (report against docs/validation.md)"
 reports=$(mktemp -d)
