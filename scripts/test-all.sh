@@ -58,7 +58,7 @@ elif ! rustup component list --toolchain nightly --installed | grep -q '^miri'; 
 fi
 cargo +nightly miri test --quiet -p octocell-c --lib
 
-step "C tests (AddressSanitizer and UBSan, valgrind, out of memory, a fuzz of the ABI)"
+step "C tests (AddressSanitizer and UBSan, valgrind, out of memory, a fuzz of the ABI, 8 threads under ThreadSanitizer)"
 tests/c/run.sh
 
 step "install the C package, build the examples against it, LAMMPS fix external on 1 and 2 ranks"
