@@ -205,6 +205,9 @@ class NeighborList:
         pairs as (owned, ghost), all of them, or with `newton` only those whose ghost lies
         above the owned point in (z, y, x) order. Raises OctocellError with the library's
         message on bad input, MemoryError when the list cannot be allocated."""
+        for q in quantities:
+            if q not in _QUANTITIES:
+                raise OctocellError(f"unknown quantity {q!r}: choose from 'i', 'j', 'P', 'S', 'd', 'D'")
         layout = LAYOUT_SORTED_PAIRS if self.sorted else LAYOUT_PAIRS
         return self._run(points, box, periodic, quantities, copy, ghosts, layout)
 
@@ -227,9 +230,7 @@ class NeighborList:
         return self._run(points, box, periodic, "o" + quantities, copy, ghosts, LAYOUT_PER_ATOM)
 
     def _run(self, points, box, periodic, quantities, copy, ghosts, layout):
-        for q in quantities:
-            if q not in _QUANTITIES + "o":
-                raise OctocellError(f"unknown quantity {q!r}: choose from 'i', 'j', 'P', 'S', 'd', 'D'")
+        """The search; `quantities` checked by the caller, "o" being the per-atom offsets."""
         positions, cell, pbc = _system(points, box, periodic)
         options = default_options(self.cutoff)
         options.full = self.full_list
@@ -349,12 +350,15 @@ def neighbor_list(
         )
     if _is_atoms(a) and (positions is not None or cell is not None or pbc is not None):
         raise OctocellError("give either Atoms or positions with a cell and pbc, not both")
+    if a is not None and not _is_atoms(a):
+        if positions is not None:
+            raise OctocellError("give the positions once: as `a` or as `positions`")
+        positions, a = a, None  # positions given in Atoms' place, with cell and pbc beside
     _real(max_nbins, "max_nbins")
     for q in quantities:
         if q not in "ijdDS":
             raise OctocellError(f"unknown quantity {q!r}: choose from 'i', 'j', 'd', 'D', 'S'")
-    system = a if a is not None else positions
-    positions, cell, pbc = _system(system, cell if a is None else None, pbc if a is None else None)
+    positions, cell, pbc = _system(a, None, None) if a is not None else _system(positions, cell, pbc)
     wanted = quantities
     if self_interaction:
         wanted += "".join(q for q in "ijS" if q not in wanted)

@@ -113,6 +113,17 @@ def test_errors_are_octocell_errors():
     assert not issubclass(octocell.OctocellInternalError, ValueError)
 
 
+def test_positions_in_atoms_place_keep_their_cell():
+    _, atoms, cutoff = systems()[3]
+    want = octocell.neighbor_list("ijS", atoms, cutoff)
+    got = octocell.neighbor_list("ijS", atoms.positions, cutoff, cell=atoms.cell[:], pbc=atoms.pbc)
+    assert all(np.array_equal(g, w) for g, w in zip(got, want))
+    with pytest.raises(octocell.OctocellError, match="positions once"):
+        octocell.neighbor_list("ij", atoms.positions, cutoff, positions=atoms.positions)
+    with pytest.raises(octocell.OctocellError, match="unknown quantity 'o'"):
+        octocell.NeighborList(cutoff).compute(atoms, quantities="io")
+
+
 def test_half_list_is_the_default_as_in_rust_and_c():
     atoms = molecule("CH4")
     assert len(octocell.NeighborList(1.2).compute(atoms)[0]) == 4
