@@ -89,8 +89,7 @@ typedef enum octocell_layout {
    */
   OCTOCELL_PAIRS = 0,
   /**
-   * Pairs sorted by i, then j, then the shift S (lexicographically), as vesin's
-   * `sorted=True`.
+   * Pairs sorted by i, then j, then the shift S (lexicographically).
    */
   OCTOCELL_SORTED_PAIRS = 1,
   /**

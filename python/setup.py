@@ -6,7 +6,6 @@ the octocell repository) or from an sdist (which carries the Rust sources in rus
 needs Rust's cargo; without it, it stops with a message saying so.
 """
 import json
-import os
 import re
 import shutil
 import subprocess

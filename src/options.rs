@@ -77,8 +77,8 @@ pub enum Layout {
     /// Pairs (i, j) in the order the search found them: the fastest (default).
     #[default]
     Pairs,
-    /// Pairs sorted by i, then j, then the shift S (lexicographically): the order of vesin's
-    /// `sorted=True` and of ASE's output within each i.
+    /// Pairs sorted by i, then j, then the shift S (lexicographically). ASE and vesin's
+    /// `sorted=True` order by i only, leaving each i's rows in their search's order.
     SortedPairs,
     /// Per atom, LAMMPS's `numneigh` / `firstneigh` shape: the rows of `SortedPairs` without
     /// their i column. The neighbours of point i are rows `offsets[i]..offsets[i + 1]` of
@@ -148,7 +148,7 @@ pub struct Options {
     /// [`Error::OutOfMemory`](crate::Error::OutOfMemory), never an abort.
     pub max_pairs: Option<usize>,
     /// How the rows are laid out (default [`Layout::Pairs`], in search order). Sorting costs
-    /// a counting sort by i and a sort of each atom's row; the visitor ignores it.
+    /// a radix sort of two counting passes (by j, then by i); the visitor ignores it.
     pub layout: Layout,
 }
 
@@ -181,7 +181,7 @@ impl Options {
     }
 }
 
-/// One setter per field: `Options::new(c).full(true)` for `.full(true)`.
+/// One setter per field: `Options::new(c).full(true)` sets `full`.
 macro_rules! setters {
     ($($field:ident: $ty:ty),* $(,)?) => {
         impl Options {

@@ -124,8 +124,7 @@ pub enum octocell_traversal {
 pub enum octocell_layout {
     /// Pairs (i, j) in the order the search found them: the fastest (default).
     OCTOCELL_PAIRS = 0,
-    /// Pairs sorted by i, then j, then the shift S (lexicographically), as vesin's
-    /// `sorted=True`.
+    /// Pairs sorted by i, then j, then the shift S (lexicographically).
     OCTOCELL_SORTED_PAIRS = 1,
     /// Per atom, LAMMPS's `numneigh` / `firstneigh` shape: `offsets` (n_points + 1 values)
     /// and `neighbors` (the j of each row) instead of `pairs`, rows sorted as

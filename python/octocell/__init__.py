@@ -149,8 +149,8 @@ class NeighborList:
         max_pairs: Optional[int] = None,
     ) -> None:
         """`full_list`: both (i, j, S) and (j, i, -S) (default False: each pair once, as in
-        Rust and C). `sorted`: pairs ordered by i, then j, then S, as vesin's `sorted=True`
-        (sorted by the library). `inclusive`: r <= cutoff (LAMMPS's test) instead of
+        Rust and C). `sorted`: pairs ordered by i, then j, then S, by the library (vesin's
+        `sorted=True` orders by i only). `inclusive`: r <= cutoff (LAMMPS's test) instead of
         r < cutoff. `skin` > 0 makes a Verlet list: candidates found at cutoff + skin are
         reused (and filtered at the cutoff, so every compute is exact) while the two largest
         displacements since they were found add up to at most the skin; `rebuilds` counts the
