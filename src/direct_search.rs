@@ -4,6 +4,7 @@
 
 use crate::cells::chains::GridChains;
 use crate::cells::grid::{grid_cells, Grid};
+use crate::cells::morton::MortonSort;
 use crate::cells::octree::{Octree, OctreeLeaves};
 use crate::cells::sorted_points::LeafSet;
 use crate::error::Error;
@@ -50,6 +51,9 @@ impl Form {
 #[derive(Debug, Default)]
 pub(crate) struct DirectSearch {
     binning: Binning,
+    /// The points in Morton order of their leaves: the octree's build order, and the
+    /// occupancy of the leaves that decides whether to merge them.
+    morton: MortonSort,
     octree: OctreeLeaves,
     grid: Grid,
     tree_chains: Octree,
@@ -104,14 +108,28 @@ impl DirectSearch {
         } else {
             bin(false)?;
         }
+        let brute_force = match options.algorithm {
+            Algorithm::BruteForce => true,
+            Algorithm::Auto => auto_brute_force(&self.binning),
+            _ => false,
+        };
+        if brute_force {
+            return Ok(Form::BruteForce);
+        }
+        if options.traversal == Traversal::LeafPairs {
+            // Leaves holding too few points merge into larger ones (a gas); the octree is then
+            // built from this sort.
+            self.morton.sort(&self.binning.coords, self.binning.dims);
+            let levels = if self.binning.reach == [1; 3] { self.morton.sparse_levels() } else { 0 };
+            if levels > 0 {
+                self.binning.coarsen(levels);
+                self.morton.coarsen(levels);
+            }
+        }
         let cells = match options.algorithm {
-            Algorithm::Auto => match auto_cells(&self.binning) {
-                Some(cells) => cells,
-                None => return Ok(Form::BruteForce),
-            },
-            Algorithm::BruteForce => return Ok(Form::BruteForce),
-            Algorithm::Octree => Cells::Octree,
             Algorithm::Grid => Cells::Grid(grid_cells(&self.binning)?),
+            Algorithm::Auto => auto_cells(&self.binning),
+            _ => Cells::Octree,
         };
         Ok(match options.traversal {
             Traversal::LeafPairs => Form::LeafPairs(cells),
@@ -141,7 +159,7 @@ impl DirectSearch {
                 (search_per_particle(b, &mut self.grid_chains, &mut self.next, &mut rule.sink(out)), 0)
             }
             Form::LeafPairs(Cells::Octree) => {
-                self.octree.build(b);
+                self.octree.build(b, &self.morton);
                 leaf_pairs(b, &self.octree, rule, threads, &mut self.neighborhoods, &mut self.parallel, out)
             }
             Form::LeafPairs(Cells::Grid(cells)) => {
@@ -155,8 +173,11 @@ impl DirectSearch {
     fn structure_bytes(&self, form: Form) -> (usize, usize) {
         match form {
             Form::BruteForce => (0, 0),
-            Form::LeafPairs(Cells::Octree) => (self.octree.cell_bytes(), self.octree.search_bytes()),
-            Form::LeafPairs(Cells::Grid(_)) => (self.grid.cell_bytes(), self.grid.search_bytes()),
+            // Both leaf-pair forms sort the points by Morton key in `prepare`.
+            Form::LeafPairs(Cells::Octree) => {
+                (self.octree.cell_bytes(), self.octree.search_bytes() + self.morton.bytes())
+            }
+            Form::LeafPairs(Cells::Grid(_)) => (self.grid.cell_bytes(), self.grid.search_bytes() + self.morton.bytes()),
             Form::PerParticle(Cells::Octree) => {
                 let cells = self.tree_chains.bytes();
                 (cells, cells + vec_bytes(&self.next))
@@ -205,18 +226,22 @@ fn leaf_pairs<L: LeafSet, D: Destination>(
     (flow, vec_bytes(neighborhoods) + neighborhoods[0].bytes())
 }
 
-/// The rule of [`Algorithm::Auto`], on the binned input: the cells to search, or None for the
-/// brute force.
-fn auto_cells(binning: &Binning) -> Option<Cells> {
+/// The first rule of [`Algorithm::Auto`], on the binned input: the brute force when it tests
+/// few enough pairs (of every image the stencil could reach).
+fn auto_brute_force(binning: &Binning) -> bool {
     let n = binning.wrapped.len() as f64;
     let basis = binning.basis();
     let images: f64 =
         (0..3).map(|k| if basis.periodic[k] { 2.0 * binning.reach[k] as f64 + 3.0 } else { 1.0 }).product();
-    if n * n * images <= AUTO_BRUTE_FORCE_WORK {
-        return None;
-    }
-    Some(match grid_cells(binning) {
+    n * n * images <= AUTO_BRUTE_FORCE_WORK
+}
+
+/// The second rule of [`Algorithm::Auto`]: the dense grid when its cells are few per point,
+/// else the octree.
+fn auto_cells(binning: &Binning) -> Cells {
+    let n = binning.wrapped.len() as f64;
+    match grid_cells(binning) {
         Ok(cells) if cells as f64 <= AUTO_GRID_CELLS_PER_POINT * n => Cells::Grid(cells),
         _ => Cells::Octree,
-    })
+    }
 }

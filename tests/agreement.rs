@@ -141,3 +141,64 @@ proptest! {
         }
     }
 }
+
+/// Gases sparse enough that the leaves are merged by one or two levels (into leaves of 2 or 4
+/// cutoffs), in boxes whose leaf counts are not multiples of 4 so that the last merged leaf of
+/// a periodic axis is narrower than the others: every algorithm returns the brute force's
+/// pairs, with the same distance bits.
+#[test]
+fn merged_sparse_leaves_give_the_brute_force_pairs() {
+    let cutoff = 1.0;
+    let cells = [
+        ([[23.3, 0.0, 0.0], [0.0, 21.7, 0.0], [0.0, 0.0, 18.2]], [true; 3]),
+        ([[23.3, 0.0, 0.0], [6.1, 21.7, 0.0], [-4.0, 3.3, 18.2]], [true; 3]),
+        ([[23.3, 0.0, 0.0], [6.1, 21.7, 0.0], [-4.0, 3.3, 18.2]], [true, false, true]),
+        ([[23.3, 0.0, 0.0], [0.0, 21.7, 0.0], [0.0, 0.0, 18.2]], [false; 3]),
+    ];
+    for (density, seed) in [(0.01, 1), (0.04, 2), (0.15, 3)] {
+        for (rows, periodic) in cells {
+            let simbox = SimulationBox::new(rows, periodic);
+            let volume = 23.3 * 21.7 * 18.2;
+            let n = (density * volume) as usize;
+            let mut rng = StdRng::seed_from_u64(seed);
+            let points: Vec<[f64; 3]> = (0..n)
+                .map(|_| {
+                    let f = [rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()];
+                    [0, 1, 2].map(|c| (0..3).map(|k| f[k] * rows[k][c]).sum())
+                })
+                .collect();
+            for inclusive in [false, true] {
+                let base = Options::new(cutoff).inclusive(inclusive).return_distances(true).return_vectors(true);
+                let brute = neighbor_list(&points, &simbox, &base.algorithm(Algorithm::BruteForce)).unwrap();
+                let mut want = std::collections::BTreeMap::new();
+                for (k, p) in brute.pairs().iter().enumerate() {
+                    let s = brute.shifts().map_or([0; 3], |s| s[k]);
+                    want.insert(canonical(p[0], p[1], s), brute.distances().unwrap()[k].to_bits());
+                }
+                for algorithm in [Algorithm::Octree, Algorithm::Grid, Algorithm::Auto] {
+                    for n_threads in [1, 2] {
+                        let o = base.algorithm(algorithm).n_threads(n_threads);
+                        let list = neighbor_list(&points, &simbox, &o).unwrap();
+                        let label = format!("density {density} {periodic:?} {algorithm:?} {n_threads} threads");
+                        assert_eq!(keys(&list), want.keys().copied().collect::<Vec<_>>(), "{label}");
+                        for (k, p) in list.pairs().iter().enumerate() {
+                            let s = list.shifts().map_or([0; 3], |s| s[k]);
+                            assert_eq!(
+                                want[&canonical(p[0], p[1], s)],
+                                list.distances().unwrap()[k].to_bits(),
+                                "{label}"
+                            );
+                        }
+                        check_columns(&list, &points, &simbox, cutoff, inclusive, 1e-12);
+                        if density < 0.05 && algorithm == Algorithm::Grid {
+                            // 23 x 21 x 18 leaves of one cutoff, 4-byte cell starts: merged
+                            // leaves are 8 or 64 times fewer.
+                            let unmerged = 4 * 23 * 21 * 18;
+                            assert!(list.cell_bytes() <= unmerged / 8, "{label}: {} cell bytes", list.cell_bytes());
+                        }
+                    }
+                }
+            }
+        }
+    }
+}

@@ -4,6 +4,7 @@
 pub(crate) mod adjacency;
 pub(crate) mod chains;
 pub(crate) mod grid;
+pub(crate) mod morton;
 pub(crate) mod octree;
 pub(crate) mod sorted_points;
 

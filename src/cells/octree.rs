@@ -6,6 +6,7 @@
 //! stores there (the head of a point chain, or a leaf number). `EMPTY` marks an absent child.
 
 use crate::cells::adjacency::{adjacent_leaf, direction_block, MAX_DEPTH};
+use crate::cells::morton::MortonSort;
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::cells::EMPTY;
 use crate::geometry::binning::Binning;
@@ -36,6 +37,14 @@ pub(crate) struct Octree {
     nodes: Vec<[u32; 8]>,
 }
 
+/// Levels of the smallest cube of side 2^n leaves (n >= 1) that covers `dims` leaves.
+pub(crate) fn cube_depth(dims: [u32; 3]) -> usize {
+    let largest = dims.iter().copied().max().unwrap_or(1).max(2);
+    let depth = (u32::BITS - (largest - 1).leading_zeros()) as usize;
+    debug_assert!(depth <= MAX_DEPTH && (1u64 << depth) >= largest as u64);
+    depth
+}
+
 /// Child position of leaf coordinates at level d (bit 0 = x, 1 = y, 2 = z).
 #[inline(always)]
 fn child_position(coord: [u32; 3], level: usize) -> u8 {
@@ -45,9 +54,7 @@ fn child_position(coord: [u32; 3], level: usize) -> u8 {
 impl Octree {
     /// Step (1): the smallest cube of side 2^n leaves (n >= 1) that covers `dims` leaves.
     pub fn reset(&mut self, dims: [u32; 3]) {
-        let largest = dims.iter().copied().max().unwrap_or(1).max(2);
-        self.depth = (u32::BITS - (largest - 1).leading_zeros()) as usize;
-        debug_assert!(self.depth <= MAX_DEPTH && (1u64 << self.depth) >= largest as u64);
+        self.depth = cube_depth(dims);
         self.nodes.clear();
         self.nodes.push([EMPTY; 8]); // the root
     }
@@ -187,38 +194,50 @@ pub(crate) struct OctreeLeaves {
     sorted: SortedPoints,
     /// Leaf number of each point (scratch for the sort).
     leaf: Vec<u32>,
-    /// First-seen leaf number to Morton leaf number (scratch).
+    /// First-seen leaf number to Morton leaf number (scratch, for the deepest cubes only).
     renumber: Vec<u32>,
 }
 
 impl OctreeLeaves {
-    pub fn build(&mut self, binning: &Binning) {
+    /// `morton` holds the points sorted for this binning ([`MortonSort::sort`]).
+    pub fn build(&mut self, binning: &Binning, morton: &MortonSort) {
         // Algorithm 1, steps (1)-(3): the cube, then one walk from the root per point creating
-        // the missing nodes; leaves are numbered as first met.
+        // the missing nodes. The points are taken in the Morton order of their leaves (a radix
+        // sort): the walks then create the nodes depth first, each next to its neighbours in
+        // memory, and meet the leaves in the order the search visits them.
         self.tree.reset(binning.dims);
+        debug_assert_eq!(morton.depth, self.tree.depth);
         resize_exact(&mut self.leaf, binning.coords.len(), 0);
-        let mut leaves = 0u32;
+        self.leaf_coord.clear();
         let mut last: Option<([u32; 3], u32)> = None;
-        for (leaf, &coord) in self.leaf.iter_mut().zip(&binning.coords) {
+        for &i in &morton.order {
+            let coord = binning.coords[i as usize];
             // Consecutive points often share a leaf: skip the walk then.
             if let Some((c, l)) = last {
                 if c == coord {
-                    *leaf = l;
+                    self.leaf[i as usize] = l;
                     continue;
                 }
             }
             let slot = self.tree.insert(coord).slot();
             let mut entry = self.tree.entry(slot);
             if entry == EMPTY {
-                entry = leaves;
-                leaves += 1;
+                entry = self.leaf_coord.len() as u32;
+                self.leaf_coord.push(coord);
                 self.tree.set_entry(slot, entry);
             }
-            *leaf = entry;
+            self.leaf[i as usize] = entry;
             last = Some((coord, entry));
         }
-        // Number the leaves in Morton order so that neighbours in space sit close in memory.
-        resize_exact(&mut self.renumber, leaves as usize, 0);
+        let leaves = self.leaf_coord.len();
+        if morton.whole_keys() {
+            // Whole keys: the leaves came in Morton order and their points one after another.
+            self.sorted.gather(binning, &morton.order, &self.leaf, leaves);
+            return;
+        }
+        // A cube deeper than a key holds (2^21 leaves per axis): the keys ordered the points by
+        // their coarser cells only. Number the leaves in Morton order and sort again.
+        resize_exact(&mut self.renumber, leaves, 0);
         let mut next = 0u32;
         let renumber = &mut self.renumber;
         self.tree.renumber_leaves(|first_seen| {
@@ -226,12 +245,11 @@ impl OctreeLeaves {
             next += 1;
             next - 1
         });
-        resize_exact(&mut self.leaf_coord, leaves as usize, [0; 3]);
         for (leaf, &coord) in self.leaf.iter_mut().zip(&binning.coords) {
             *leaf = self.renumber[*leaf as usize];
             self.leaf_coord[*leaf as usize] = coord;
         }
-        self.sorted.sort(binning, &self.leaf, leaves as usize);
+        self.sorted.sort(binning, &self.leaf, leaves);
     }
 
     /// Tree nodes, leaf starts and leaf coordinates: the part that follows space.

@@ -55,6 +55,37 @@ impl SortedPoints {
         self.start[0] = 0;
     }
 
+    /// Fills the arrays from points already grouped by leaf: `order[s]` is the point of sorted
+    /// slot s, `leaf[i]` the leaf of point i, leaves numbered 0.. in the order of `order`.
+    pub fn gather(&mut self, binning: &Binning, order: &[u32], leaf: &[u32], cells: usize) {
+        let n = order.len();
+        resize_exact(&mut self.start, cells + 1, 0);
+        resize_exact(&mut self.order, n, 0);
+        resize_exact(&mut self.x, n, 0.0);
+        resize_exact(&mut self.y, n, 0.0);
+        resize_exact(&mut self.z, n, 0.0);
+        resize_exact(&mut self.image, if binning.image.is_empty() { 0 } else { n }, [0; 3]);
+        let mut next_leaf = 0;
+        for (slot, &i) in order.iter().enumerate() {
+            let i = i as usize;
+            if leaf[i] == next_leaf {
+                self.start[next_leaf as usize] = slot as u32;
+                next_leaf += 1;
+            }
+            debug_assert!(leaf[i] + 1 == next_leaf, "points grouped by leaf, leaves in order");
+            let p = binning.wrapped[i];
+            self.order[slot] = i as u32;
+            self.x[slot] = p[0];
+            self.y[slot] = p[1];
+            self.z[slot] = p[2];
+            if !self.image.is_empty() {
+                self.image[slot] = binning.image[i];
+            }
+        }
+        debug_assert_eq!(next_leaf as usize, cells);
+        self.start[cells] = n as u32;
+    }
+
     #[inline(always)]
     pub fn range(&self, c: usize) -> Range<usize> {
         self.start[c] as usize..self.start[c + 1] as usize

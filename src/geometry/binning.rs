@@ -209,6 +209,17 @@ impl Binning {
         Ok(())
     }
 
+    /// Merges the leaves by `levels`: 2^levels leaves per side become one (the last along an
+    /// axis may hold fewer), for leaves that would hold too few points. Only with a reach of one
+    /// leaf: merged leaves are at least as wide, so pairs within the cutoff stay within one leaf.
+    pub fn coarsen(&mut self, levels: usize) {
+        debug_assert!(self.reach == [1; 3]);
+        for c in &mut self.coords {
+            *c = c.map(|v| v >> levels);
+        }
+        self.dims = self.dims.map(|d| d.div_ceil(1 << levels));
+    }
+
     pub fn basis(&self) -> &Basis {
         self.basis.as_ref().expect("prepare succeeded")
     }

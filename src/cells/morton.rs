@@ -1,0 +1,217 @@
+//! Morton keys of leaf coordinates and a radix sort of points by them: points taken in Morton
+//! order insert the octree's nodes in depth-first order (nearby leaves sit nearby in memory) and
+//! meet the leaves already numbered in the order the search visits them.
+
+use crate::cells::octree::cube_depth;
+use crate::memory::{resize_exact, vec_bytes};
+
+/// Bits per axis a `u64` key holds.
+const KEY_BITS_PER_AXIS: usize = 21;
+
+/// The bits of `v` (21 of them) spread to every third bit.
+#[inline(always)]
+fn spread(v: u32) -> u64 {
+    let mut x = v as u64 & 0x1f_ffff;
+    x = (x | x << 32) & 0x001f_0000_0000_ffff;
+    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x << 2) & 0x1249_2492_4924_9249;
+    x
+}
+
+/// The Morton key of leaf coordinates below 2^21 per axis: bit 3l + a is bit l of axis a, the
+/// child position of the octree (bit 0 = x) at every level.
+#[inline(always)]
+pub(crate) fn morton_key(c: [u32; 3]) -> u64 {
+    spread(c[0]) | spread(c[1]) << 1 | spread(c[2]) << 2
+}
+
+/// Digit width of the radix sort: 2^11 counters fit in L1, and 63-bit keys take 6 passes at
+/// most (a 2^7-leaf cube, 21 bits, takes 2).
+const DIGIT: u32 = 11;
+
+/// Most levels by which `sparse_levels` merges leaves (leaves of 4 cutoffs).
+const MAX_COARSENING: usize = 2;
+/// The cost of an occupied leaf, in candidate tests.
+const LEAF_COST: f64 = 200.0;
+
+/// Below this many points a comparison sort beats the passes over 2^11 counters.
+const SMALL: usize = 2048;
+
+/// Scratch of the sort, kept from call to call.
+#[derive(Debug, Default)]
+pub(crate) struct MortonSort {
+    keys: Vec<u64>,
+    spare_keys: Vec<u64>,
+    spare_order: Vec<u32>,
+    counts: Vec<usize>,
+    /// Point indices in Morton order of their keys (stable: input order within a key).
+    pub order: Vec<u32>,
+    /// Levels of the octree's cube, and the levels below the keys' resolution (0 unless the
+    /// cube is deeper than 21 levels: then the keys order the points by coarser cells only).
+    pub depth: usize,
+    shift: usize,
+}
+
+impl MortonSort {
+    /// Sorts the points by the Morton keys of their leaves in the cube that covers `dims`.
+    pub fn sort(&mut self, coords: &[[u32; 3]], dims: [u32; 3]) {
+        self.depth = cube_depth(dims);
+        self.shift = self.depth.saturating_sub(KEY_BITS_PER_AXIS);
+        self.sort_keys(coords, self.shift as u32, 3 * (self.depth - self.shift) as u32);
+    }
+
+    /// Whether equal keys mean equal leaves.
+    pub fn whole_keys(&self) -> bool {
+        self.shift == 0
+    }
+
+    /// Sorts the points by the Morton key of `coords[i] >> shift`, `bits` the key's width.
+    fn sort_keys(&mut self, coords: &[[u32; 3]], shift: u32, bits: u32) {
+        let n = coords.len();
+        resize_exact(&mut self.keys, n, 0);
+        resize_exact(&mut self.order, n, 0);
+        for (k, (key, c)) in self.keys.iter_mut().zip(coords).enumerate() {
+            *key = morton_key([c[0] >> shift, c[1] >> shift, c[2] >> shift]);
+            self.order[k] = k as u32;
+        }
+        resize_exact(&mut self.spare_keys, n, 0);
+        resize_exact(&mut self.spare_order, n, 0);
+        if n < SMALL {
+            let keys = &self.keys;
+            self.order.sort_by_key(|&i| keys[i as usize]);
+            for (sorted, &i) in self.spare_keys.iter_mut().zip(&self.order) {
+                *sorted = self.keys[i as usize];
+            }
+            std::mem::swap(&mut self.keys, &mut self.spare_keys);
+            return;
+        }
+        let counts = &mut self.counts;
+        resize_exact(counts, 1 << DIGIT, 0);
+        let mut low = 0;
+        while low < bits {
+            let digit = |key: u64| (key >> low) as usize & ((1 << DIGIT) - 1);
+            counts.fill(0);
+            for &key in &self.keys {
+                counts[digit(key)] += 1;
+            }
+            // A digit every key shares moves nothing: skip the pass.
+            if counts.contains(&n) {
+                low += DIGIT;
+                continue;
+            }
+            let mut next = 0;
+            for c in counts.iter_mut() {
+                let here = *c;
+                *c = next;
+                next += here;
+            }
+            for (&key, &index) in self.keys.iter().zip(&self.order) {
+                let slot = &mut counts[digit(key)];
+                self.spare_keys[*slot] = key;
+                self.spare_order[*slot] = index;
+                *slot += 1;
+            }
+            std::mem::swap(&mut self.keys, &mut self.spare_keys);
+            std::mem::swap(&mut self.order, &mut self.spare_order);
+            low += DIGIT;
+        }
+    }
+
+    /// How many levels to merge the leaves by (0 to `MAX_COARSENING`) so that sparse leaves
+    /// become fuller ones: a leaf of 2^j leaves per side still meets every pair within the
+    /// cutoff among its 26 neighbours, and the search visits 8^j times fewer leaves for more
+    /// candidates per point. The estimated cost of level j is `LEAF_COST` per occupied leaf
+    /// (its 13 neighbour lookups and the gathering of its candidates) plus one per candidate,
+    /// about 14 n^2 for a leaf of n points if its neighbours are as full. In a dense liquid
+    /// (13 points per leaf) the candidates rule and j is 0; in a gas of 0.08 points per leaf
+    /// the lookups do.
+    pub fn sparse_levels(&self) -> usize {
+        if self.shift > 0 || self.keys.is_empty() {
+            return 0;
+        }
+        let mut best = (f64::INFINITY, 0);
+        for j in 0..=MAX_COARSENING.min(self.depth - 1) {
+            let (mut leaves, mut squares, mut run) = (0u64, 0u64, 0u64);
+            let mut previous = u64::MAX;
+            for &key in &self.keys {
+                let cell = key >> (3 * j);
+                if cell == previous {
+                    run += 1;
+                } else {
+                    squares += run * run;
+                    leaves += 1;
+                    run = 1;
+                    previous = cell;
+                }
+            }
+            squares += run * run;
+            let cost = LEAF_COST * leaves as f64 + 14.0 * squares as f64;
+            if cost < best.0 {
+                best = (cost, j);
+            }
+        }
+        best.1
+    }
+
+    /// The sort of the leaves merged by `levels`: the same order (Morton order of the merged
+    /// leaves is that of their parts), keys and depth shortened.
+    pub fn coarsen(&mut self, levels: usize) {
+        for key in &mut self.keys {
+            *key >>= 3 * levels;
+        }
+        self.depth -= levels;
+    }
+
+    pub fn bytes(&self) -> usize {
+        vec_bytes(&self.keys)
+            + vec_bytes(&self.spare_keys)
+            + vec_bytes(&self.spare_order)
+            + vec_bytes(&self.order)
+            + vec_bytes(&self.counts)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_interleave_the_child_positions() {
+        assert_eq!(morton_key([1, 0, 0]), 1);
+        assert_eq!(morton_key([0, 1, 0]), 2);
+        assert_eq!(morton_key([0, 0, 1]), 4);
+        assert_eq!(morton_key([2, 0, 0]), 8);
+        let top = (1 << 21) - 1;
+        assert_eq!(morton_key([top, top, top]), (1u64 << 63) - 1);
+        // Each level's three bits are the child position of that level.
+        let c = [0b101, 0b011, 0b110];
+        let key = morton_key(c);
+        for level in 0..3 {
+            let pos = (c[0] >> level & 1) | (c[1] >> level & 1) << 1 | (c[2] >> level & 1) << 2;
+            assert_eq!((key >> (3 * level)) & 7, pos as u64);
+        }
+    }
+
+    #[test]
+    fn the_sort_is_a_stable_sort_by_key() {
+        let mut state = 12345u64;
+        let mut random = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 40) as u32
+        };
+        for (n, range, bits) in [(0, 4, 6), (1, 4, 6), (1000, 8, 9), (5000, 1 << 20, 60), (3000, 2, 3), (9000, 64, 18)]
+        {
+            let coords: Vec<[u32; 3]> =
+                (0..n).map(|_| [random() % range, random() % range, random() % range]).collect();
+            let mut sort = MortonSort::default();
+            sort.sort_keys(&coords, 0, bits);
+            let mut want: Vec<u32> = (0..n as u32).collect();
+            want.sort_by_key(|&i| morton_key(coords[i as usize]));
+            assert_eq!(sort.order, want, "n {n}");
+            let keys: Vec<u64> = want.iter().map(|&i| morton_key(coords[i as usize])).collect();
+            assert_eq!(sort.keys, keys, "n {n}: the keys in sorted order");
+        }
+    }
+}
