@@ -40,7 +40,7 @@ def cargo():
     found = shutil.which("cargo") or shutil.which(str(Path.home() / ".cargo" / "bin" / "cargo"))
     if not found:
         sys.exit(
-            "octocell: building from source needs Rust's cargo (1.86 or later) on PATH, and none was "
+            "octocell: building from source needs Rust's cargo (1.89 or later) on PATH, and none was "
             "found. Install Rust (https://rustup.rs), or install a prebuilt octocell wheel for your "
             "platform instead of the sdist."
         )

@@ -83,6 +83,7 @@ pub use neighbor_search::NeighborSearch;
 pub use options::{Algorithm, Layout, Options, Traversal};
 pub use output::ghosts::ghost_is_above;
 pub use output::list::{NeighborList, Pair};
+pub use search::lanes::Simd;
 
 /// The paper's adjacent-leaf tables (Table A.1), generated from the rule that defines them,
 /// its Algorithm 2 over them, and Samet's recursive method it is measured against

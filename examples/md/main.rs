@@ -200,7 +200,7 @@ fn main() {
                     .expect("valid system");
             }
             Policy::Interval(every) => {
-                if step % every == 0 || fixed.is_none() {
+                if step.is_multiple_of(every) || fixed.is_none() {
                     let build = Options::new(CUTOFF).cutoff(CUTOFF + skin).n_threads(args.threads);
                     let list = search.compute(x, &simbox, &build).expect("valid system");
                     let shifts = list.shifts().expect("shifts");

@@ -5,8 +5,8 @@
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::geometry::binning::Binning;
 use crate::memory::vec_bytes;
-use crate::search::{hit_mask, input_shift, norm2, pair_vector, PairSink, BLOCK};
-use multiversion::multiversion;
+use crate::search::lanes::{lane_mask, Simd, LANES};
+use crate::search::{input_shift, norm2, pair_vector, PairSink, BLOCK};
 use std::ops::{ControlFlow, Range};
 
 /// The points of a leaf and of its half-stencil neighbours gathered in one contiguous run:
@@ -87,6 +87,17 @@ impl Neighborhood {
         }
     }
 
+    /// `LANES` entries after the last candidate, never within the cutoff (NaN), so that every
+    /// run is tested in whole lanes.
+    fn pad(&mut self) {
+        for v in [&mut self.x, &mut self.y, &mut self.z] {
+            v.extend([f64::NAN; LANES]);
+        }
+        for v in [&mut self.vx, &mut self.vy, &mut self.vz] {
+            v.extend([0.0; LANES]);
+        }
+    }
+
     pub fn bytes(&self) -> usize {
         [&self.x, &self.y, &self.z, &self.vx, &self.vy, &self.vz].iter().map(|v| vec_bytes(v)).sum::<usize>()
             + vec_bytes(&self.slot)
@@ -113,10 +124,62 @@ const NEIGHBORHOOD_POINTS: usize = 1 << 16;
 /// earlier side). A leaf may be its own periodic image: then i = j is a pair too. Where the
 /// neighbours hold more than `NEIGHBORHOOD_POINTS` points they are gathered in batches.
 ///
-/// Compiled once per CPU target (AVX2, and the portable build) and picked at run time. Rust
-/// never fuses or reorders floating-point operations, so every build gives the same bits.
-#[multiversion(targets("x86_64+avx2"))]
+/// Compiled once per instruction set (AVX-512, AVX2, portable) and picked at run time by
+/// [`Simd::detect`]; the distance tests take the matching path of [`lane_mask`]. Rust never
+/// fuses or reorders floating-point operations, so every path gives the same bits.
+#[allow(unsafe_code)]
 pub(crate) fn search_leaves<L: LeafSet, S: PairSink>(
+    binning: &Binning,
+    set: &L,
+    owned: u32,
+    leaves: Range<usize>,
+    neighborhood: &mut Neighborhood,
+    sink: &mut S,
+) -> ControlFlow<()> {
+    #[cfg(target_arch = "x86_64")]
+    match Simd::detect() {
+        // SAFETY: `detect` returns a path only where the CPU has its features.
+        Simd::Avx512 => return unsafe { x86::search_leaves_avx512(binning, set, owned, leaves, neighborhood, sink) },
+        Simd::Avx2 => return unsafe { x86::search_leaves_avx2(binning, set, owned, leaves, neighborhood, sink) },
+        Simd::Portable => {}
+    }
+    search_leaves_with(Simd::Portable, binning, set, owned, leaves, neighborhood, sink)
+}
+
+/// `search_leaves` compiled with the features of each path.
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::*;
+
+    #[target_feature(enable = "avx512f")]
+    pub fn search_leaves_avx512<L: LeafSet, S: PairSink>(
+        binning: &Binning,
+        set: &L,
+        owned: u32,
+        leaves: Range<usize>,
+        neighborhood: &mut Neighborhood,
+        sink: &mut S,
+    ) -> ControlFlow<()> {
+        search_leaves_with(Simd::Avx512, binning, set, owned, leaves, neighborhood, sink)
+    }
+
+    #[target_feature(enable = "avx2")]
+    pub fn search_leaves_avx2<L: LeafSet, S: PairSink>(
+        binning: &Binning,
+        set: &L,
+        owned: u32,
+        leaves: Range<usize>,
+        neighborhood: &mut Neighborhood,
+        sink: &mut S,
+    ) -> ControlFlow<()> {
+        search_leaves_with(Simd::Avx2, binning, set, owned, leaves, neighborhood, sink)
+    }
+}
+
+/// The leaf loop on path `simd` (inlined into each compiled path).
+#[inline(always)]
+fn search_leaves_with<L: LeafSet, S: PairSink>(
+    simd: Simd,
     binning: &Binning,
     set: &L,
     owned: u32,
@@ -136,7 +199,6 @@ pub(crate) fn search_leaves<L: LeafSet, S: PairSink>(
             r.end
         }
     };
-    let mut scratch = Scratch { d2: [0.0; BLOCK] };
     let mut neighbors = std::mem::take(&mut neighborhood.neighbors);
     for a in leaves {
         let ra = sorted.range(a);
@@ -185,12 +247,13 @@ pub(crate) fn search_leaves<L: LeafSet, S: PairSink>(
                 }
             }
             let total = neighborhood.len();
+            neighborhood.pad();
             for si in ra.clone() {
                 // Within the leaf only the later points: i < j.
                 let from = if first_batch { si - ra.start + 1 } else { 0 };
                 let run = if si < a_owned { from..total } else { own..owned_candidates };
                 neighborhood.tests += run.len() as u64;
-                point_against_candidates(sorted, si, neighborhood, run, limit, &mut scratch, sink)?;
+                point_against_candidates(sorted, si, neighborhood, run, limit, simd, sink)?;
             }
             next = end;
             if next >= neighbors.len() {
@@ -213,12 +276,6 @@ fn half_neighbors<L: LeafSet>(set: &L, binning: &Binning, a: usize, out: &mut Ve
     });
 }
 
-/// Per-block buffer, reused across calls (zeroing it per point would cost more than the
-/// distance tests).
-struct Scratch {
-    d2: [f64; BLOCK],
-}
-
 /// Sorted point `si` against the gathered candidates in `run`: the unshifted ones, then those
 /// seen through periodic faces.
 #[inline(always)]
@@ -228,15 +285,16 @@ fn point_against_candidates<S: PairSink>(
     c: &Neighborhood,
     run: Range<usize>,
     limit: f64,
-    scratch: &mut Scratch,
+    simd: Simd,
     sink: &mut S,
 ) -> ControlFlow<()> {
     let split = c.shifted.clamp(run.start, run.end);
-    point_against_run::<false, S>(sorted, si, c, run.start..split, limit, scratch, sink)?;
-    point_against_run::<true, S>(sorted, si, c, split..run.end, limit, scratch, sink)
+    point_against_run::<false, S>(sorted, si, c, run.start..split, limit, simd, sink)?;
+    point_against_run::<true, S>(sorted, si, c, split..run.end, limit, simd, sink)
 }
 
-/// Point `si` against candidates `run`, all unshifted or all shifted (`SHIFTED`), in blocks.
+/// Point `si` against candidates `run`, all unshifted or all shifted (`SHIFTED`), `LANES` at a
+/// time (the columns are padded so that the last lanes can be read).
 #[inline(always)]
 fn point_against_run<const SHIFTED: bool, S: PairSink>(
     sorted: &SortedPoints,
@@ -244,45 +302,59 @@ fn point_against_run<const SHIFTED: bool, S: PairSink>(
     c: &Neighborhood,
     run: Range<usize>,
     limit: f64,
-    scratch: &mut Scratch,
+    simd: Simd,
     sink: &mut S,
 ) -> ControlFlow<()> {
     let xi = sorted.point(si);
-    let Scratch { d2 } = scratch;
     // The shift columns are indexed from `c.shifted`.
-    let v = |m: usize| {
-        if SHIFTED {
-            let k = m - c.shifted;
-            [c.vx[k], c.vy[k], c.vz[k]]
-        } else {
-            [0.0; 3]
-        }
-    };
     let vector = |m: usize| {
         let xj = [c.x[m], c.y[m], c.z[m]];
         if SHIFTED {
-            pair_vector(xi, xj, v(m))
+            let k = m - c.shifted;
+            pair_vector(xi, xj, [c.vx[k], c.vy[k], c.vz[k]])
         } else {
             [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]]
         }
     };
+    let (i, image) = (sorted.order[si], &sorted.image);
+    // Blocks of up to `BLOCK` candidates: the masks of their lanes first (no branch), then the
+    // accepted ones, few of them.
     let mut start = run.start;
     while start < run.end {
-        let end = (start + BLOCK).min(run.end);
-        for (k, d) in d2[..end - start].iter_mut().enumerate() {
-            *d = norm2(vector(start + k));
+        let len = (run.end - start).min(BLOCK);
+        let groups = len.div_ceil(LANES);
+        let end = start + groups * LANES;
+        let mut hits = 0u64;
+        let (xs, ys, zs) = (&c.x[start..end], &c.y[start..end], &c.z[start..end]);
+        if SHIFTED {
+            let k = start - c.shifted;
+            let (vx, vy, vz) =
+                (&c.vx[k..k + groups * LANES], &c.vy[k..k + groups * LANES], &c.vz[k..k + groups * LANES]);
+            for g in 0..groups {
+                let lanes = g * LANES..(g + 1) * LANES;
+                let v = [&vx[lanes.clone()], &vy[lanes.clone()], &vz[lanes.clone()]];
+                let columns = [&xs[lanes.clone()], &ys[lanes.clone()], &zs[lanes]];
+                hits |= (lane_mask(simd, xi, columns, Some(v), limit) as u64) << (g * LANES);
+            }
+        } else {
+            for g in 0..groups {
+                let lanes = g * LANES..(g + 1) * LANES;
+                let columns = [&xs[lanes.clone()], &ys[lanes.clone()], &zs[lanes]];
+                hits |= (lane_mask(simd, xi, columns, None, limit) as u64) << (g * LANES);
+            }
         }
-        let mut hits = hit_mask(&d2[..end - start], limit);
+        hits &= u64::MAX >> (BLOCK - len);
         while hits != 0 {
             let k = hits.trailing_zeros() as usize;
             hits &= hits - 1;
             let m = start + k;
             let sj = c.slot[m] as usize;
-            let (i, j) = (sorted.order[si], sorted.order[sj]);
             let shift = if SHIFTED { c.shift[m - c.shifted] } else { [0; 3] };
-            sink.pair(i, j, input_shift(&sorted.image, si, sj, shift), vector(m), d2[k])?;
+            // The same operations as the lanes': the same bits.
+            let r = vector(m);
+            sink.pair(i, sorted.order[sj], input_shift(image, si, sj, shift), r, norm2(r))?;
         }
-        start = end;
+        start += len;
     }
     ControlFlow::Continue(())
 }

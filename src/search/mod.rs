@@ -3,6 +3,7 @@
 //! oracle).
 
 pub(crate) mod brute_force;
+pub(crate) mod lanes;
 pub(crate) mod leaf_pairs;
 pub(crate) mod per_particle;
 

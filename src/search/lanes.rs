@@ -1,0 +1,223 @@
+//! The distance test of one point against `LANES` candidates at once, in one AVX-512 register,
+//! two AVX2 registers, or portable code. Every path computes r = (x_j - x_i) (+ v) and then
+//! (r_x^2 + r_y^2) + r_z^2 with the IEEE operations of [`pair_vector`](super::pair_vector) and
+//! [`norm2`](super::norm2), which the compiler never fuses or reorders: the same bits, so the
+//! same pairs and the same distances, on every CPU.
+//!
+//! The path is the best the CPU has, picked at run time ([`Simd::detect`]); `OCTOCELL_SIMD`
+//! (`portable`, `avx2`, `avx512`) caps it, to compare paths or to rule one out.
+
+use std::sync::atomic::{AtomicU8, Ordering::Relaxed};
+
+/// Candidates per test.
+pub(crate) const LANES: usize = 8;
+
+/// The instruction set of the distance tests, in increasing order. Every one gives the same
+/// list, bit for bit.
+///
+/// ```
+/// use octocell::Simd;
+/// let best = Simd::detect(); // what this CPU runs (under OCTOCELL_SIMD, if set)
+/// assert_eq!(Simd::cap(Simd::Portable), Simd::Portable);
+/// assert_eq!(Simd::cap(Simd::Avx512), best);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+#[repr(u8)]
+#[non_exhaustive]
+pub enum Simd {
+    /// Plain Rust: eight scalar tests (which the compiler may still vectorise).
+    Portable = 0,
+    /// Two 4-lane AVX2 registers per test.
+    Avx2 = 1,
+    /// One 8-lane AVX-512 register per test.
+    Avx512 = 2,
+}
+
+/// The cap set by `OCTOCELL_SIMD` or [`Simd::cap`]; `UNSET` until first read.
+static CAP: AtomicU8 = AtomicU8::new(UNSET);
+const UNSET: u8 = u8::MAX;
+
+impl Simd {
+    /// The best path this CPU runs, under the cap.
+    pub fn detect() -> Simd {
+        let best = best_available();
+        let cap = match CAP.load(Relaxed) {
+            UNSET => {
+                let cap = match std::env::var("OCTOCELL_SIMD").as_deref() {
+                    Ok("portable") => Simd::Portable,
+                    Ok("avx2") => Simd::Avx2,
+                    _ => Simd::Avx512,
+                };
+                CAP.store(cap as u8, Relaxed);
+                cap
+            }
+            1 => Simd::Avx2,
+            0 => Simd::Portable,
+            _ => Simd::Avx512,
+        };
+        best.min(cap)
+    }
+
+    /// Caps the path of every later search in this process (as `OCTOCELL_SIMD` does), so that
+    /// the paths can be compared; returns the path searches now take.
+    pub fn cap(cap: Simd) -> Simd {
+        CAP.store(cap as u8, Relaxed);
+        Simd::detect()
+    }
+}
+
+fn best_available() -> Simd {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return Simd::Avx512;
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return Simd::Avx2;
+        }
+    }
+    Simd::Portable
+}
+
+/// Bit k set when candidate k of `c` (columns of `LANES` entries), seen from `xi` through the
+/// shift vectors `v` (when given), is within `limit`. Entries may be NaN: never within.
+#[inline(always)]
+#[allow(unsafe_code)]
+pub(crate) fn lane_mask(simd: Simd, xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f64]; 3]>, limit: f64) -> u32 {
+    let c = c.map(|col| <&[f64; LANES]>::try_from(col).expect("LANES entries"));
+    let v = v.map(|v| v.map(|col| <&[f64; LANES]>::try_from(col).expect("LANES entries")));
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: `detect` returned this path only where the CPU has its features.
+        match simd {
+            Simd::Avx512 => return unsafe { x86::mask_avx512(xi, c, v, limit) },
+            Simd::Avx2 => return unsafe { x86::mask_avx2(xi, c, v, limit) },
+            Simd::Portable => {}
+        }
+    }
+    let _ = simd;
+    mask_portable(xi, c, v, limit)
+}
+
+#[inline(always)]
+fn mask_portable(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: f64) -> u32 {
+    let mut mask = 0;
+    for k in 0..LANES {
+        let mut r = [c[0][k] - xi[0], c[1][k] - xi[1], c[2][k] - xi[2]];
+        if let Some(v) = v {
+            r = [r[0] + v[0][k], r[1] + v[1][k], r[2] + v[2][k]];
+        }
+        mask |= ((super::norm2(r) <= limit) as u32) << k;
+    }
+    mask
+}
+
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+mod x86 {
+    use super::LANES;
+    use std::arch::x86_64::*;
+
+    /// Only where the CPU has AVX-512F. (No closures here: they would not inherit the
+    /// target feature.)
+    #[target_feature(enable = "avx512f")]
+    #[inline]
+    pub fn mask_avx512(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: f64) -> u32 {
+        // SAFETY: each column holds LANES doubles, one register.
+        let (mut rx, mut ry, mut rz) = unsafe {
+            (
+                _mm512_sub_pd(_mm512_loadu_pd(c[0].as_ptr()), _mm512_set1_pd(xi[0])),
+                _mm512_sub_pd(_mm512_loadu_pd(c[1].as_ptr()), _mm512_set1_pd(xi[1])),
+                _mm512_sub_pd(_mm512_loadu_pd(c[2].as_ptr()), _mm512_set1_pd(xi[2])),
+            )
+        };
+        if let Some(v) = v {
+            // SAFETY: as above.
+            unsafe {
+                rx = _mm512_add_pd(rx, _mm512_loadu_pd(v[0].as_ptr()));
+                ry = _mm512_add_pd(ry, _mm512_loadu_pd(v[1].as_ptr()));
+                rz = _mm512_add_pd(rz, _mm512_loadu_pd(v[2].as_ptr()));
+            }
+        }
+        let d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(rx, rx), _mm512_mul_pd(ry, ry)), _mm512_mul_pd(rz, rz));
+        _mm512_cmp_pd_mask::<_CMP_LE_OQ>(d2, _mm512_set1_pd(limit)) as u32
+    }
+
+    /// Only where the CPU has AVX2.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub fn mask_avx2(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: f64) -> u32 {
+        half_avx2(xi, c, v, limit, 0) | half_avx2(xi, c, v, limit, 4) << 4
+    }
+
+    /// Lanes `at..at + 4` of [`mask_avx2`].
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn half_avx2(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: f64, at: usize) -> u32 {
+        debug_assert!(at + 4 <= LANES);
+        // SAFETY: each column holds LANES doubles, lanes at..at + 4 among them.
+        let (mut rx, mut ry, mut rz) = unsafe {
+            (
+                _mm256_sub_pd(_mm256_loadu_pd(c[0].as_ptr().add(at)), _mm256_set1_pd(xi[0])),
+                _mm256_sub_pd(_mm256_loadu_pd(c[1].as_ptr().add(at)), _mm256_set1_pd(xi[1])),
+                _mm256_sub_pd(_mm256_loadu_pd(c[2].as_ptr().add(at)), _mm256_set1_pd(xi[2])),
+            )
+        };
+        if let Some(v) = v {
+            // SAFETY: as above.
+            unsafe {
+                rx = _mm256_add_pd(rx, _mm256_loadu_pd(v[0].as_ptr().add(at)));
+                ry = _mm256_add_pd(ry, _mm256_loadu_pd(v[1].as_ptr().add(at)));
+                rz = _mm256_add_pd(rz, _mm256_loadu_pd(v[2].as_ptr().add(at)));
+            }
+        }
+        let d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)), _mm256_mul_pd(rz, rz));
+        _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LE_OQ>(d2, _mm256_set1_pd(limit))) as u32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Random columns with values near the limit, NaN entries, and shift vectors: every path
+    /// the CPU has gives the portable path's mask.
+    #[test]
+    fn every_path_gives_the_portable_mask() {
+        let mut state = 99u64;
+        let mut random = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let paths: Vec<Simd> =
+            [Simd::Portable, Simd::Avx2, Simd::Avx512].into_iter().filter(|&s| s <= best_available()).collect();
+        for round in 0..20000 {
+            let xi = [random() * 3.0, random() * 3.0, random() * 3.0];
+            let mut cols = [[0.0; LANES]; 3];
+            let mut shifts = [[0.0; LANES]; 3];
+            for k in 0..LANES {
+                for a in 0..3 {
+                    cols[a][k] = xi[a] + (random() - 0.5) * 2.0;
+                    shifts[a][k] = (random() - 0.5) * 0.1;
+                }
+                if round % 7 == 0 && k == 3 {
+                    cols[1][k] = f64::NAN;
+                }
+            }
+            // A limit equal to one candidate's squared distance: the inclusive edge.
+            let r = [cols[0][2] - xi[0], cols[1][2] - xi[1], cols[2][2] - xi[2]];
+            let limit = if round % 2 == 0 { crate::search::norm2(r) } else { 0.5 };
+            let c = [&cols[0][..], &cols[1][..], &cols[2][..]];
+            let v = [&shifts[0][..], &shifts[1][..], &shifts[2][..]];
+            for shifted in [None, Some(v)] {
+                let want = lane_mask(Simd::Portable, xi, c, shifted, limit);
+                for &path in &paths {
+                    assert_eq!(lane_mask(path, xi, c, shifted, limit), want, "{path:?} round {round}");
+                }
+                if round % 2 == 0 && shifted.is_none() {
+                    assert_ne!(want & 1 << 2, 0, "the candidate at the limit passes");
+                }
+            }
+        }
+    }
+}
