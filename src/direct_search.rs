@@ -122,8 +122,10 @@ impl DirectSearch {
             self.morton.sort(&self.binning.coords, self.binning.dims);
             let levels = if self.binning.reach == [1; 3] { self.morton.sparse_levels() } else { 0 };
             if levels > 0 {
+                // Sorted again by the merged leaves: within a leaf, points keep their input
+                // order (owned points before ghosts, as the leaf loop needs).
                 self.binning.coarsen(levels);
-                self.morton.coarsen(levels);
+                self.morton.sort(&self.binning.coords, self.binning.dims);
             }
         }
         let cells = match options.algorithm {

@@ -33,8 +33,10 @@ const DIGIT: u32 = 11;
 
 /// Most levels by which `sparse_levels` merges leaves (leaves of 4 cutoffs).
 const MAX_COARSENING: usize = 2;
-/// The cost of an occupied leaf, in candidate tests.
-const LEAF_COST: f64 = 200.0;
+/// The cost of an occupied leaf, in candidate tests: fitted to forced merges (one thread,
+/// 2026-12-16) of a 10,000 gas (best at 2 levels), the open floor of scripts/benchmarks.py
+/// (1 level: 0.47x the unmerged time) and dense liquids (none: 1 level costs 4x at 1,000).
+const LEAF_COST: f64 = 800.0;
 
 /// Below this many points a comparison sort beats the passes over 2^11 counters.
 const SMALL: usize = 2048;
@@ -153,15 +155,6 @@ impl MortonSort {
             }
         }
         best.1
-    }
-
-    /// The sort of the leaves merged by `levels`: the same order (Morton order of the merged
-    /// leaves is that of their parts), keys and depth shortened.
-    pub fn coarsen(&mut self, levels: usize) {
-        for key in &mut self.keys {
-            *key >>= 3 * levels;
-        }
-        self.depth -= levels;
     }
 
     pub fn bytes(&self) -> usize {
