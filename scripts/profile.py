@@ -17,13 +17,59 @@ import tempfile
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PHASES = [
     ("binning: fractional coordinates, wrapping, leaf of each point", ("Binning::prepare", "bin_point", "floor", "validate")),
-    ("octree build (Algorithm 1's tree, Morton numbering) and sorting points by leaf",
-     ("OctreeLeaves::build", "Octree::insert", "renumber", "SortedPoints::sort", "Octree::reset")),
+    ("octree build: the Morton sort, Algorithm 1's tree, points in leaf order",
+     ("OctreeLeaves::build", "Octree::insert", "renumber", "SortedPoints::sort", "SortedPoints::gather", "Octree::reset",
+      "MortonSort", "DirectSearch::prepare")),
     ("neighbour leaves: Algorithm 2, root lookups across periodic faces",
      ("neighbor_slot", "for_each_half_neighbor", "Octree::find", "adjacent", "offset_leaf")),
-    ("gathering each leaf's candidates", ("Candidates::extend", "memmove", "memcpy")),
+    ("gathering each leaf's candidates", ("Neighborhood::extend", "memmove", "memcpy")),
     ("leaf loop: distance tests, accepted-pair masks, output", ("search_leaves",)),
 ]
+
+
+def floor_section(timing):
+    """The floor: each per-pair figure of the timing beside what this CPU allows."""
+    import re
+    number = lambda pattern: float(re.search(pattern, timing).group(1))
+    tests, bytes_per_pair = number(r"per pair: ([0-9.]+) candidates"), number(r"tested, ([0-9]+) bytes")
+    ns, visitor_ns = number(r"bytes written, ([0-9.]+) ns"), number(r"\(visitor ([0-9.]+) ns\)")
+    store_ns, gbs = number(r"GB/s, ([0-9.]+) ns per pair"), number(r"\(([0-9.]+) GB/s")
+    ghz = cpu_ghz()
+    # One 8-lane group: 3 loads, 3 subtractions, 3 products, 2 sums, a compare and a mask move,
+    # about 4 cycles on a core that issues 4 per cycle: 2 tests per cycle.
+    tests_per_ns = 2.0 * ghz
+    test_ns = tests / tests_per_ns
+    return [
+        "## The floor", "",
+        f"What this CPU allows, per pair of the half list, beside what the search spends "
+        f"(CPU at {ghz:.1f} GHz as `lscpu` names it; AVX-512, 8 doubles per register):", "",
+        "| per pair | measured | what the CPU allows | how far |", "|---|---|---|---|",
+        f"| candidates tested | {tests:.2f} | 2.1 with 4x4 clusters and bounding-box culling (GROMACS nbnxm's count for "
+        f"this liquid, ANCHORS.md); 1 for an exact list | {tests / 2.1:.1f}x the cluster count |",
+        f"| time of the tests | not separable (estimated {test_ns:.2f} ns: {tests:.2f} tests at about "
+        f"{tests_per_ns:.0f} per ns, an 8-lane group every 4 cycles) | {2.1 / tests_per_ns:.2f} ns with clusters | |",
+        f"| search without storing (the visitor) | {visitor_ns:.2f} ns | {test_ns:.2f} ns, the tests alone | "
+        f"{visitor_ns / test_ns:.0f}x |",
+        f"| bytes written | {bytes_per_pair:.0f} (i and j as u32, the shift as 3 i32) | 8 (i, j) to 12 (a compact "
+        f"shift index) | |",
+        f"| time of the stores | {ns - visitor_ns:.2f} ns (whole search minus the visitor) | {store_ns:.2f} ns: the same "
+        f"bytes written in a plain loop ({gbs:.1f} GB/s) | {(ns - visitor_ns) / store_ns:.1f}x |",
+        f"| ns per pair, whole search | {ns:.2f} | about {test_ns * 2.1 / tests + store_ns:.2f} (cluster tests and the "
+        f"store floor) | {ns / (test_ns * 2.1 / tests + store_ns):.1f}x |", "",
+        f"Read from the table: the search tests {tests / 2.1:.1f}x the candidates a cluster list would; "
+        f"without storing anything it spends {visitor_ns / test_ns:.0f}x what its tests alone would cost, so "
+        f"the time goes to the work around the tests (per point and per leaf: runs, masks, emitting each "
+        f"pair through the sink) more than to the tests; and storing the rows costs "
+        f"{(ns - visitor_ns) / store_ns:.1f}x what writing the same bytes in a plain loop does. Clusters with "
+        f"bounding boxes (fewer candidates, and a test per cluster pair instead of per point) and rows written "
+        f"in blocks attack all three.", ""]
+
+
+def cpu_ghz():
+    import re
+    text = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+    found = re.search(r"@ ([0-9.]+)GHz", text)
+    return float(found.group(1)) if found else 2.0
 
 
 def main():
@@ -60,9 +106,10 @@ def main():
              "| phase | share of the time |", "|---|---|"]
     lines += [f"| {label} | {share:.1f}% |" for label, share in shares.items()]
     lines += [f"| everything else (allocator, kernel, rayon) | {other:.1f}% |", "",
-              "The leaf loop's share holds the distance tests (vectorised, 4 per instruction with AVX2), the "
-              "bit mask of accepted candidates, and storing the pairs; the timings above separate the "
-              "storing by difference.", ""]
+              "The leaf loop's share holds the distance tests (8 candidates per AVX-512 instruction on this "
+              "CPU, `src/search/lanes.rs`), the bit masks of accepted candidates, and storing the pairs; the "
+              "timings above separate the storing by difference.", ""]
+    lines += floor_section(timing)
     with open(os.path.join(ROOT, "docs", "profile.md"), "w") as f:
         f.write("\n".join(lines))
     print("\n".join(lines))

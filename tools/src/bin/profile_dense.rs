@@ -28,9 +28,21 @@ fn main() {
     let full = Options::new(2.5).algorithm(Algorithm::Octree).n_threads(1);
     let pairs_only = full.return_shifts(false);
     let mut searches: Vec<NeighborSearch> = (0..3).map(|_| NeighborSearch::new()).collect();
-    let mut best = [f64::INFINITY; 3];
+    let mut best = [f64::INFINITY; 4];
     let mut visited = 0u64;
+    // The store floor: writing as many (i, j) and shift rows as the list holds, into memory
+    // already mapped, in a plain sequential loop.
+    let rows = searches[0].compute(&points, &simbox, &full).unwrap().len();
+    let mut pair_rows = vec![[0u32; 2]; rows];
+    let mut shift_rows = vec![[0i32; 3]; rows];
     for _ in 0..25 {
+        let t = Instant::now();
+        for (k, (p, s)) in pair_rows.iter_mut().zip(shift_rows.iter_mut()).enumerate() {
+            *p = [k as u32, (k >> 3) as u32];
+            *s = [(k & 1) as i32, 0, -((k & 2) as i32)];
+        }
+        std::hint::black_box((&pair_rows, &shift_rows));
+        best[3] = best[3].min(t.elapsed().as_secs_f64() * 1e3);
         let t = Instant::now();
         searches[0].compute(&points, &simbox, &full).unwrap();
         best[0] = best[0].min(t.elapsed().as_secs_f64() * 1e3);
@@ -61,5 +73,20 @@ fn main() {
         best[0] - best[2],
         100.0 * (best[0] - best[2]) / best[0],
         best[0] - best[1]
+    );
+    let bytes = rows * (std::mem::size_of::<[u32; 2]>() + std::mem::size_of::<[i32; 3]>());
+    println!(
+        "per pair: {:.2} candidates tested, {} bytes written, {:.2} ns (visitor {:.2} ns)",
+        tests as f64 / pairs as f64,
+        bytes / rows,
+        1e6 * best[0] / pairs as f64,
+        1e6 * best[2] / pairs as f64
+    );
+    println!(
+        "store floor: {:.2} ms to write the same {:.1} MB sequentially ({:.1} GB/s, {:.2} ns per pair)",
+        best[3],
+        bytes as f64 / 1e6,
+        bytes as f64 / (best[3] * 1e6),
+        1e6 * best[3] / rows as f64
     );
 }
