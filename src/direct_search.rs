@@ -14,7 +14,7 @@ use crate::memory::vec_bytes;
 use crate::options::{Algorithm, Options, Traversal, AUTO_BRUTE_FORCE_WORK, AUTO_GRID_CELLS_PER_POINT};
 use crate::output::ghosts::{validate_ghosts, GhostRule};
 use crate::output::list::{Destination, NeighborList, PairBuffers, Wanted};
-use crate::output::parallel::{leaf_chunks, thread_count, Parallel, PARALLEL_POINTS};
+use crate::output::parallel::{leaf_chunks, thread_count, Parallel, LEAF_CHUNKS, PARALLEL_POINTS};
 use crate::search::brute_force::search_all_pairs;
 use crate::search::leaf_pairs::{search_leaves, Neighborhood};
 use crate::search::per_particle::search_per_particle;
@@ -161,11 +161,13 @@ impl DirectSearch {
                 (search_per_particle(b, &mut self.grid_chains, &mut self.next, &mut rule.sink(out)), 0)
             }
             Form::LeafPairs(Cells::Octree) => {
-                self.octree.build(b, &self.morton);
+                let (octree, morton) = (&mut self.octree, &self.morton);
+                self.parallel.install(threads, || octree.build(b, morton, threads > 1));
                 leaf_pairs(b, &self.octree, rule, threads, &mut self.neighborhoods, &mut self.parallel, out)
             }
             Form::LeafPairs(Cells::Grid(cells)) => {
-                self.grid.build(b, cells);
+                let grid = &mut self.grid;
+                self.parallel.install(threads, || grid.build(b, cells, threads > 1));
                 leaf_pairs(b, &self.grid, rule, threads, &mut self.neighborhoods, &mut self.parallel, out)
             }
         }
@@ -210,17 +212,16 @@ fn leaf_pairs<L: LeafSet, D: Destination>(
     }
     if threads > 1 && points >= PARALLEL_POINTS {
         if let Some(buffers) = out.buffers() {
-            let ranges = leaf_chunks(&set.sorted().start, points);
-            if neighborhoods.len() < ranges.len() {
-                neighborhoods.resize_with(ranges.len(), Neighborhood::default);
-            }
+            let per_chunk = parallel.chunk_items(LEAF_CHUNKS, buffers.wanted.row_bytes());
+            let ranges = leaf_chunks(&set.sorted().start, points, per_chunk);
             let work = |range: &Range<usize>, neighborhood: &mut Neighborhood, buffer: &mut PairBuffers| {
                 let _ = search_leaves(binning, set, rule.owned, range.clone(), neighborhood, &mut rule.sink(buffer));
             };
-            parallel.run_chunks(threads, &ranges, &mut neighborhoods[..ranges.len()], buffers, work);
+            parallel.run_chunks(threads, (LEAF_CHUNKS, points), &ranges, neighborhoods, buffers, work);
             let scratch = parallel.chunk_bytes()
                 + neighborhoods.iter().map(Neighborhood::bytes).sum::<usize>()
                 + vec_bytes(neighborhoods);
+
             return (ControlFlow::Continue(()), scratch);
         }
     }

@@ -139,6 +139,60 @@ fn the_visitor_sees_the_pairs_of_the_list() {
 }
 
 #[test]
+fn a_kept_search_on_two_threads_gives_the_one_thread_list_as_the_list_grows_and_shrinks() {
+    // The chunks found on several threads are appended in order into the kept list: every
+    // call must give the one-thread list row for row, whether the list grew past what the
+    // last call held or shrank, through the direct search and the Verlet filter.
+    let points = random_points(30_000, 30.0, 8);
+    let simbox = SimulationBox::new([[30.0, 0.0, 0.0], [2.0, 30.0, 0.0], [0.0, -3.0, 30.0]], [true, true, false]);
+    for skin in [0.0, 0.3] {
+        let mut kept = NeighborSearch::new();
+        let mut moved = points.clone();
+        for (step, cutoff) in [1.5, 2.5, 1.0, 2.5, 2.0].into_iter().enumerate() {
+            for p in moved.iter_mut() {
+                p[0] += 0.01 * step as f64;
+            }
+            let o = Options::new(cutoff).skin(skin).return_distances(true).full(step % 2 == 1);
+            let want = neighbor_list(&moved, &simbox, &o.n_threads(1)).unwrap();
+            let got = kept.compute(&moved, &simbox, &o.n_threads(2)).unwrap();
+            let label = format!("skin {skin} cutoff {cutoff}");
+            assert!(want.len() > 10_000, "{label}");
+            assert_eq!(got.pairs(), want.pairs(), "{label}");
+            assert_eq!(got.shifts(), want.shifts(), "{label}");
+            assert_eq!(got.distances(), want.distances(), "{label}");
+        }
+    }
+}
+
+#[test]
+fn two_threads_hold_the_pairs_once() {
+    // Chunk buffers of a few chunks, not a second copy of the list: the search holds at most
+    // 1.25 times what one thread holds (issue 12).
+    let side = 34.0;
+    let points = random_points(40_000, side, 9);
+    let simbox = SimulationBox::cubic(side);
+    for algorithm in [Algorithm::Octree, Algorithm::Grid] {
+        let o = Options::new(2.5).algorithm(algorithm);
+        let (mut one, mut two) = (NeighborSearch::new(), NeighborSearch::new());
+        for _ in 0..3 {
+            let (a, b) = (
+                one.compute(&points, &simbox, &o.n_threads(1)).unwrap(),
+                two.compute(&points, &simbox, &o.n_threads(2)).unwrap(),
+            );
+            assert_eq!(a.len(), b.len());
+        }
+        let (a, b) = (one.list(), two.list());
+        assert!(a.len() > 1_000_000);
+        let ratio = b.search_bytes() as f64 / a.search_bytes() as f64;
+        assert!(ratio <= 1.25, "{algorithm:?}: 2 threads hold {} B, 1 thread {} B", b.search_bytes(), a.search_bytes());
+        // Rows of (i, j) and a shift, grown by doubling on either thread count.
+        for list in [a, b] {
+            assert!(list.output_bytes() <= 2 * list.len() * 20, "{algorithm:?}: {} B", list.output_bytes());
+        }
+    }
+}
+
+#[test]
 fn one_and_two_threads_give_the_same_list() {
     // Large enough that the leaf-pair search is split into parallel chunks.
     let points = random_points(40_000, 34.0, 5);

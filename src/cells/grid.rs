@@ -47,13 +47,14 @@ pub(crate) struct Grid {
 }
 
 impl Grid {
-    pub fn build(&mut self, binning: &Binning, cells: usize) {
+    /// `parallel` lets the points' columns be filled on rayon's threads.
+    pub fn build(&mut self, binning: &Binning, cells: usize, parallel: bool) {
         self.dims = binning.dims;
         resize_exact(&mut self.cell, binning.coords.len(), 0);
         for (c, coord) in self.cell.iter_mut().zip(&binning.coords) {
             *c = linear(self.dims, *coord) as u32;
         }
-        self.sorted.sort(binning, &self.cell, cells);
+        self.sorted.sort(binning, &self.cell, cells, parallel);
     }
 
     /// The cell heads: the part that follows space.

@@ -121,6 +121,22 @@ impl MortonSort {
         }
     }
 
+    /// With whole keys, the slot where each leaf's points begin in `order` (each run of equal
+    /// keys is one leaf), and n last.
+    pub fn leaf_starts(&self, start: &mut Vec<u32>) {
+        debug_assert!(self.whole_keys());
+        start.clear();
+        let mut previous = None;
+        for (slot, &key) in self.keys.iter().enumerate() {
+            if previous != Some(key) {
+                start.push(slot as u32);
+                previous = Some(key);
+            }
+        }
+        start.push(self.keys.len() as u32);
+        start.shrink_to(2 * start.len());
+    }
+
     /// How many levels to merge the leaves by (0 to `MAX_COARSENING`) so that sparse leaves
     /// become fuller ones: a leaf of 2^j leaves per side still meets every pair within the
     /// cutoff among its 26 neighbours, and the search visits 8^j times fewer leaves for more

@@ -199,26 +199,34 @@ pub(crate) struct OctreeLeaves {
 }
 
 impl OctreeLeaves {
-    /// `morton` holds the points sorted for this binning ([`MortonSort::sort`]).
-    pub fn build(&mut self, binning: &Binning, morton: &MortonSort) {
-        // Algorithm 1, steps (1)-(3): the cube, then one walk from the root per point creating
-        // the missing nodes. The points are taken in the Morton order of their leaves (a radix
+    /// `morton` holds the points sorted for this binning ([`MortonSort::sort`]); `parallel`
+    /// lets the gathering of the points run on rayon's threads.
+    pub fn build(&mut self, binning: &Binning, morton: &MortonSort, parallel: bool) {
+        // Algorithm 1, steps (1)-(3): the cube, then one walk from the root per leaf creating
+        // the missing nodes. The points come in the Morton order of their leaves (a radix
         // sort): the walks then create the nodes depth first, each next to its neighbours in
         // memory, and meet the leaves in the order the search visits them.
         self.tree.reset(binning.dims);
         debug_assert_eq!(morton.depth, self.tree.depth);
-        resize_exact(&mut self.leaf, binning.coords.len(), 0);
         self.leaf_coord.clear();
-        let mut last: Option<([u32; 3], u32)> = None;
+        if morton.whole_keys() {
+            // Whole keys: a run of equal keys is one leaf, the runs already in Morton order.
+            morton.leaf_starts(&mut self.sorted.start);
+            for leaf in 0..self.sorted.start.len() - 1 {
+                let coord = binning.coords[morton.order[self.sorted.start[leaf] as usize] as usize];
+                let slot = self.tree.insert(coord).slot();
+                self.tree.set_entry(slot, leaf as u32);
+                self.leaf_coord.push(coord);
+            }
+            self.sorted.gather(binning, &morton.order, parallel);
+            self.leaf = Vec::new();
+            return;
+        }
+        // A cube deeper than a key holds (2^21 leaves per axis): the keys ordered the points by
+        // their coarser cells only. Number the leaves in Morton order and sort again.
+        resize_exact(&mut self.leaf, binning.coords.len(), 0);
         for &i in &morton.order {
             let coord = binning.coords[i as usize];
-            // Consecutive points often share a leaf: skip the walk then.
-            if let Some((c, l)) = last {
-                if c == coord {
-                    self.leaf[i as usize] = l;
-                    continue;
-                }
-            }
             let slot = self.tree.insert(coord).slot();
             let mut entry = self.tree.entry(slot);
             if entry == EMPTY {
@@ -227,16 +235,8 @@ impl OctreeLeaves {
                 self.tree.set_entry(slot, entry);
             }
             self.leaf[i as usize] = entry;
-            last = Some((coord, entry));
         }
         let leaves = self.leaf_coord.len();
-        if morton.whole_keys() {
-            // Whole keys: the leaves came in Morton order and their points one after another.
-            self.sorted.gather(binning, &morton.order, &self.leaf, leaves);
-            return;
-        }
-        // A cube deeper than a key holds (2^21 leaves per axis): the keys ordered the points by
-        // their coarser cells only. Number the leaves in Morton order and sort again.
         resize_exact(&mut self.renumber, leaves, 0);
         let mut next = 0u32;
         let renumber = &mut self.renumber;
@@ -249,7 +249,7 @@ impl OctreeLeaves {
             *leaf = self.renumber[*leaf as usize];
             self.leaf_coord[*leaf as usize] = coord;
         }
-        self.sorted.sort(binning, &self.leaf, leaves);
+        self.sorted.sort(binning, &self.leaf, leaves, parallel);
     }
 
     /// Tree nodes, leaf starts and leaf coordinates: the part that follows space.

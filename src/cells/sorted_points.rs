@@ -3,6 +3,7 @@
 
 use crate::geometry::binning::Binning;
 use crate::memory::{resize_exact, vec_bytes};
+use rayon::prelude::*;
 use std::ops::{ControlFlow, Range};
 
 /// Points sorted by leaf: leaf `c` holds sorted slots `start[c]..start[c + 1]`.
@@ -20,8 +21,9 @@ pub(crate) struct SortedPoints {
 }
 
 impl SortedPoints {
-    /// Counting sort of the binned points by `cell[i]` (values below `cells`).
-    pub fn sort(&mut self, binning: &Binning, cell: &[u32], cells: usize) {
+    /// Counting sort of the binned points by `cell[i]` (values below `cells`); within a cell
+    /// the points keep their input order. `parallel` as in [`gather`](Self::gather).
+    pub fn sort(&mut self, binning: &Binning, cell: &[u32], cells: usize, parallel: bool) {
         let n = cell.len();
         self.start.clear();
         self.start.resize(cells + 1, 0);
@@ -32,58 +34,59 @@ impl SortedPoints {
             self.start[c + 1] += self.start[c];
         }
         resize_exact(&mut self.order, n, 0);
-        resize_exact(&mut self.x, n, 0.0);
-        resize_exact(&mut self.y, n, 0.0);
-        resize_exact(&mut self.z, n, 0.0);
-        resize_exact(&mut self.image, if binning.image.is_empty() { 0 } else { n }, [0; 3]);
-        // Fill each leaf in input order, using `start[c]` as the cursor and restoring it after.
+        // Each cell filled in input order, `start[c]` the cursor, restored after.
         for (i, &c) in cell.iter().enumerate() {
-            let slot = self.start[c as usize] as usize;
-            self.start[c as usize] += 1;
-            let p = binning.wrapped[i];
-            self.order[slot] = i as u32;
-            self.x[slot] = p[0];
-            self.y[slot] = p[1];
-            self.z[slot] = p[2];
-            if !self.image.is_empty() {
-                self.image[slot] = binning.image[i];
-            }
+            let slot = &mut self.start[c as usize];
+            self.order[*slot as usize] = i as u32;
+            *slot += 1;
         }
         for c in (1..=cells).rev() {
             self.start[c] = self.start[c - 1];
         }
         self.start[0] = 0;
+        self.fill_columns(binning, parallel);
     }
 
-    /// Fills the arrays from points already grouped by leaf: `order[s]` is the point of sorted
-    /// slot s, `leaf[i]` the leaf of point i, leaves numbered 0.. in the order of `order`.
-    pub fn gather(&mut self, binning: &Binning, order: &[u32], leaf: &[u32], cells: usize) {
-        let n = order.len();
-        resize_exact(&mut self.start, cells + 1, 0);
-        resize_exact(&mut self.order, n, 0);
+    /// Takes points already sorted: `order[s]` is the point of sorted slot s, and `start`
+    /// (the slot where each leaf begins, and n) is filled by the caller. `parallel` lets the
+    /// columns be filled on rayon's threads.
+    pub fn gather(&mut self, binning: &Binning, order: &[u32], parallel: bool) {
+        self.order.clear();
+        self.order.extend_from_slice(order);
+        self.fill_columns(binning, parallel);
+    }
+
+    /// Fills the coordinate and image columns in the order of `self.order`: reads of the
+    /// binned points at random, split over rayon's threads when `parallel`.
+    fn fill_columns(&mut self, binning: &Binning, parallel: bool) {
+        const CHUNK: usize = 8192;
+        let n = self.order.len();
         resize_exact(&mut self.x, n, 0.0);
         resize_exact(&mut self.y, n, 0.0);
         resize_exact(&mut self.z, n, 0.0);
         resize_exact(&mut self.image, if binning.image.is_empty() { 0 } else { n }, [0; 3]);
-        let mut next_leaf = 0;
-        for (slot, &i) in order.iter().enumerate() {
-            let i = i as usize;
-            if leaf[i] == next_leaf {
-                self.start[next_leaf as usize] = slot as u32;
-                next_leaf += 1;
+        let wrapped = &binning.wrapped;
+        type Columns<'a> = (((&'a mut [f64], &'a mut [f64]), &'a mut [f64]), &'a [u32]);
+        let coordinates = |(((x, y), z), order): Columns| {
+            for (k, &i) in order.iter().enumerate() {
+                let p = wrapped[i as usize];
+                (x[k], y[k], z[k]) = (p[0], p[1], p[2]);
             }
-            debug_assert!(leaf[i] + 1 == next_leaf, "points grouped by leaf, leaves in order");
-            let p = binning.wrapped[i];
-            self.order[slot] = i as u32;
-            self.x[slot] = p[0];
-            self.y[slot] = p[1];
-            self.z[slot] = p[2];
-            if !self.image.is_empty() {
-                self.image[slot] = binning.image[i];
+        };
+        let images = |(image, order): (&mut [[i32; 3]], &[u32])| {
+            for (m, &i) in image.iter_mut().zip(order) {
+                *m = binning.image[i as usize];
             }
+        };
+        let (x, y, z, order) = (&mut self.x, &mut self.y, &mut self.z, &self.order);
+        if parallel && n >= 4 * CHUNK {
+            let chunks = x.par_chunks_mut(CHUNK).zip(y.par_chunks_mut(CHUNK)).zip(z.par_chunks_mut(CHUNK));
+            chunks.zip(order.par_chunks(CHUNK)).for_each(coordinates);
+            self.image.par_chunks_mut(CHUNK).zip(order.par_chunks(CHUNK)).for_each(images);
+        } else {
+            coordinates((((x, y), z), order));
+            images((&mut self.image, order));
         }
-        debug_assert_eq!(next_leaf as usize, cells);
-        self.start[cells] = n as u32;
     }
 
     #[inline(always)]

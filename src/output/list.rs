@@ -5,7 +5,6 @@ use crate::memory::vec_bytes;
 use crate::options::{Algorithm, Layout, Options};
 use crate::output::layout::SortScratch;
 use crate::search::PairSink;
-use rayon::prelude::*;
 use std::ops::ControlFlow;
 
 /// One pair as handed to a visitor: r_ij = x_j - x_i + shift . box is `vector`.
@@ -52,6 +51,11 @@ pub(crate) struct Wanted {
 }
 
 impl Wanted {
+    /// Bytes of one row of the wanted columns.
+    pub fn row_bytes(&self) -> usize {
+        8 + if self.shifts { 12 } else { 0 } + if self.distances { 8 } else { 0 } + if self.vectors { 24 } else { 0 }
+    }
+
     pub fn of(options: &Options) -> Self {
         Wanted {
             full: options.full,
@@ -116,10 +120,8 @@ impl PairBuffers {
         cap
     }
 
-    /// Bytes of one row of the wanted columns.
     fn row_bytes(&self) -> usize {
-        let w = self.wanted;
-        8 + if w.shifts { 12 } else { 0 } + if w.distances { 8 } else { 0 } + if w.vectors { 24 } else { 0 }
+        self.wanted.row_bytes()
     }
 
     /// Reserves `additional` more rows in every wanted column (exactly, or doubling as
@@ -154,24 +156,25 @@ impl PairBuffers {
         true
     }
 
-    /// Appends `chunks` in order, each column copied by the threads of the current rayon pool.
-    /// Checks the limit and reserves every column first, so that on failure nothing is copied.
-    pub fn concat(&mut self, chunks: &[PairBuffers]) -> Result<(), Error> {
-        if let Some(failure) = chunks.iter().find_map(|c| c.failure.clone()) {
-            return Err(failure);
-        }
-        let total: usize = chunks.iter().map(|c| c.pairs.len()).sum();
-        let rows = self.pairs.len() + total;
+    /// Rows held.
+    pub fn len(&self) -> usize {
+        self.pairs.len()
+    }
+
+    /// Appends the rows of `chunk`, growing the columns as `Vec::push` would; on failure
+    /// (past the limit, out of memory) nothing is appended.
+    pub fn append(&mut self, chunk: &PairBuffers) -> Result<(), Error> {
+        let rows = self.len() + chunk.len();
         if rows > self.wanted.max_rows {
             return Err(Error::TooManyPairs { limit: self.wanted.max_rows });
         }
-        if !self.try_reserve(total, true) {
+        if !self.try_reserve(chunk.len(), false) {
             return Err(Error::OutOfMemory { pairs: rows, bytes: rows.saturating_mul(self.row_bytes()) });
         }
-        concat_column(&mut self.pairs, chunks, |c| &c.pairs);
-        concat_column(&mut self.shifts, chunks, |c| &c.shifts);
-        concat_column(&mut self.distances, chunks, |c| &c.distances);
-        concat_column(&mut self.vectors, chunks, |c| &c.vectors);
+        self.pairs.extend_from_slice(&chunk.pairs);
+        self.shifts.extend_from_slice(&chunk.shifts);
+        self.distances.extend_from_slice(&chunk.distances);
+        self.vectors.extend_from_slice(&chunk.vectors);
         Ok(())
     }
 
@@ -198,36 +201,6 @@ impl PairBuffers {
         }
         true
     }
-}
-
-/// Appends one column of every chunk to `out`, the chunks copied in parallel into their place.
-/// Uninitialised spare capacity and a raw copy: initialising the column first would write
-/// every output byte twice.
-#[allow(unsafe_code)]
-fn concat_column<T: Copy + Send + Sync>(
-    out: &mut Vec<T>,
-    chunks: &[PairBuffers],
-    column: impl Fn(&PairBuffers) -> &Vec<T> + Sync,
-) {
-    let total: usize = chunks.iter().map(|c| column(c).len()).sum();
-    if total == 0 {
-        return;
-    }
-    let start = out.len();
-    debug_assert!(out.capacity() - start >= total, "reserved by the caller");
-    let mut spare = &mut out.spare_capacity_mut()[..total];
-    let mut places = Vec::with_capacity(chunks.len());
-    for c in chunks {
-        let (place, rest) = spare.split_at_mut(column(c).len());
-        places.push((place, column(c)));
-        spare = rest;
-    }
-    places.into_par_iter().for_each(|(place, values)| {
-        // SAFETY: `place` is exactly `values.len()` uninitialised slots of its own; T is Copy.
-        unsafe { std::ptr::copy_nonoverlapping(values.as_ptr(), place.as_mut_ptr().cast::<T>(), values.len()) };
-    });
-    // SAFETY: the `total` slots after `start` were each written once just above.
-    unsafe { out.set_len(start + total) };
 }
 
 fn for_column<T>(v: &mut Vec<T>, wanted: bool) {

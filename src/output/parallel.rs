@@ -4,18 +4,35 @@
 use crate::memory::vec_bytes;
 use crate::options::Options;
 use crate::output::list::PairBuffers;
-use rayon::prelude::*;
 use std::ops::Range;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex, PoisonError};
 
-/// Points per parallel chunk of leaves (chunks do not depend on the thread count, so every
-/// thread count gives the same list in the same order).
-pub(crate) const POINTS_PER_CHUNK: usize = 4096;
+/// Bytes of rows one parallel chunk should find: a chunk's buffer stays in the core's cache
+/// until it is appended, and the buffers held at once stay small beside the search itself.
+const CHUNK_BYTES: usize = 64 * 1024;
+/// How a kind of work is cut into chunks: items (points, candidates) per chunk before any run
+/// has told how many rows an item brings, and the bounds of that number (the fewest keep the
+/// per-chunk work small beside the search, the most leave enough chunks to balance threads).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Chunking {
+    /// Which record of the last run (`Parallel::rows_per_item`) this kind reads and writes.
+    kind: usize,
+    first: usize,
+    fewest: usize,
+    most: usize,
+}
+
+/// Chunks of leaves, counted in points.
+pub(crate) const LEAF_CHUNKS: Chunking = Chunking { kind: 0, first: 256, fewest: 64, most: 4096 };
+/// Chunks of the Verlet filter, counted in candidates.
+pub(crate) const FILTER_CHUNKS: Chunking = Chunking { kind: 1, first: 1 << 14, fewest: 1 << 10, most: 1 << 16 };
 /// Fewer points than this are searched on one thread whatever `n_threads` says: waking the
 /// pool and merging the chunks costs more than it saves (measured: 10,648 dense points took
 /// 10% longer on 2 threads than on 1, 32,768 took 25% less).
-pub(crate) const PARALLEL_POINTS: usize = 4 * POINTS_PER_CHUNK;
-/// Verlet candidates per parallel chunk of the filter.
-pub(crate) const CANDIDATES_PER_CHUNK: usize = 1 << 16;
+pub(crate) const PARALLEL_POINTS: usize = 16384;
+/// Fewer Verlet candidates than this are filtered on one thread.
+pub(crate) const PARALLEL_CANDIDATES: usize = 1 << 17;
 
 /// Most threads a call runs on, as a multiple of the cores: `n_threads` above it is clamped.
 pub const MAX_THREADS_PER_CORE: usize = 4;
@@ -34,55 +51,157 @@ pub(crate) fn thread_count(options: &Options, points: usize) -> usize {
     }
 }
 
-/// A pool of the size the last call asked for (when it is not rayon's global one), and the
-/// per-chunk pair buffers, both kept for the next calls.
+/// A pool of the size the last call asked for (when it is not rayon's global one), the chunk
+/// buffers and the rows per item of the last runs, kept for the next calls.
 #[derive(Debug, Default)]
 pub(crate) struct Parallel {
     pool: Option<(usize, rayon::ThreadPool)>,
-    chunks: Vec<PairBuffers>,
+    /// Chunk buffers kept for the next run: one per thread, and those that waited.
+    buffers: Vec<PairBuffers>,
+    /// (rows, items) of the last run of each kind of work.
+    last_run: [(usize, usize); 2],
 }
 
 impl Parallel {
-    /// Runs `work` on rayon's global pool when it has `threads` threads, else on a pool of that
-    /// size kept for the next calls.
+    /// Runs `work` on the calling thread when `threads` is 1, on rayon's global pool when it
+    /// has `threads` threads, else on a pool of that size kept for the next calls.
     pub fn install(&mut self, threads: usize, work: impl FnOnce() + Send) {
+        if threads <= 1 {
+            return work();
+        }
         install(&mut self.pool, threads, work)
     }
 
-    /// Runs `work` over `ranges` in parallel, each range with its own state and its own pair
-    /// buffer, then appends the buffers to `out` in the order of the ranges, copying them in
-    /// parallel too. A chunk that ran out of memory or past the limit, or a concatenation that
-    /// would, sets `out.failure` and appends nothing.
-    pub fn run_chunks<R: Sync, C: Send>(
+    /// Items per chunk of this kind of work for rows of `row_bytes`, from the rows per item of
+    /// its last run. Chunks need not be the same from call to call: the list is the same
+    /// whatever they are (ranges appended in order).
+    pub fn chunk_items(&self, chunking: Chunking, row_bytes: usize) -> usize {
+        let (rows, items) = self.last_run[chunking.kind];
+        if rows == 0 || items == 0 {
+            return chunking.first;
+        }
+        (CHUNK_BYTES / row_bytes * items / rows).clamp(chunking.fewest, chunking.most)
+    }
+
+    /// Runs `work` over `ranges` (that cover `items` points or candidates) on `threads` threads and appends what it finds to `out` in
+    /// the order of the ranges, whatever the thread count.
+    ///
+    /// Threads take the ranges in order, each with a state from `states` (made by `Default`
+    /// when there are too few; all are put back) and a buffer of one chunk. A finished chunk
+    /// is appended to `out` as soon as the chunks before it are, and its buffer reused: the
+    /// pairs are held twice only a few chunks at a time, never the whole list. A thread that is `threads` chunks ahead of
+    /// the first unfinished one waits, so that a stalled thread cannot make the others pile
+    /// up buffers. A chunk that ran out of memory or past the limit, or an append that would,
+    /// sets `out.failure`.
+    pub fn run_chunks<R: Sync, C: Default + Send>(
         &mut self,
         threads: usize,
+        (chunking, items): (Chunking, usize),
         ranges: &[R],
-        states: &mut [C],
+        states: &mut Vec<C>,
         out: &mut PairBuffers,
         work: impl Fn(&R, &mut C, &mut PairBuffers) + Sync,
     ) {
-        if self.chunks.len() < ranges.len() {
-            self.chunks.resize_with(ranges.len(), PairBuffers::default);
-        }
-        let chunks = &mut self.chunks[..ranges.len()];
         let wanted = out.wanted;
-        install(&mut self.pool, threads, || {
-            chunks.par_iter_mut().zip(states.par_iter_mut()).zip(ranges.par_iter()).for_each(
-                |((buffer, state), range)| {
-                    buffer.reset(wanted);
-                    work(range, state, buffer);
-                },
-            );
-            if let Err(failure) = out.concat(chunks) {
-                out.failure = Some(failure);
+        let order = Mutex::new(Order { next: 0, waiting: (0..ranges.len()).map(|_| None).collect(), out, stop: false });
+        let caught_up = Condvar::new();
+        let free = Mutex::new(std::mem::take(&mut self.buffers));
+        let shared_states = Mutex::new(std::mem::take(states));
+        let claimed = AtomicUsize::new(0);
+        let worker = || {
+            // A worker that panics stops the others instead of leaving them waiting for it.
+            let _stop = StopOnPanic(&order, &caught_up);
+            let mut state = lock(&shared_states).pop().unwrap_or_default();
+            loop {
+                let c = claimed.fetch_add(1, Ordering::Relaxed);
+                if c >= ranges.len() {
+                    break;
+                }
+                {
+                    let mut o = lock(&order);
+                    while !o.stop && c >= o.next + threads {
+                        o = caught_up.wait(o).unwrap_or_else(PoisonError::into_inner);
+                    }
+                    if o.stop {
+                        break;
+                    }
+                }
+                let mut buffer = lock(&free).pop().unwrap_or_default();
+                buffer.reset(wanted);
+                work(&ranges[c], &mut state, &mut buffer);
+                let done = lock(&order).finish(c, buffer);
+                caught_up.notify_all();
+                lock(&free).extend(done);
             }
+            lock(&shared_states).push(state);
+        };
+        install(&mut self.pool, threads, || {
+            rayon::broadcast(|_| worker());
         });
+        let order = order.into_inner().unwrap_or_else(PoisonError::into_inner);
+        let mut buffers = free.into_inner().unwrap_or_else(PoisonError::into_inner);
+        // Chunks still waiting after a failure.
+        buffers.extend(order.waiting.into_iter().flatten());
+        self.buffers = buffers;
+        *states = shared_states.into_inner().unwrap_or_else(PoisonError::into_inner);
+        let rows = if order.out.failure.is_some() { 0 } else { order.out.len() };
+        self.last_run[chunking.kind] = (rows, items);
     }
 
     /// Bytes of the chunk buffers.
     pub fn chunk_bytes(&self) -> usize {
-        self.chunks.iter().map(PairBuffers::bytes).sum::<usize>() + vec_bytes(&self.chunks)
+        self.buffers.iter().map(PairBuffers::bytes).sum::<usize>() + vec_bytes(&self.buffers)
     }
+}
+
+/// The list and the chunks that wait for the ones before them: under one lock, chunks are
+/// appended strictly in order.
+struct Order<'a> {
+    /// The first chunk not yet appended.
+    next: usize,
+    waiting: Vec<Option<PairBuffers>>,
+    out: &'a mut PairBuffers,
+    /// The list failed, or a worker panicked: the others take no more chunks.
+    stop: bool,
+}
+
+impl Order<'_> {
+    /// Chunk `c` is finished: appends it and the chunks after it that were waiting for it.
+    /// Returns their buffers, free again.
+    fn finish(&mut self, c: usize, chunk: PairBuffers) -> Vec<PairBuffers> {
+        self.waiting[c] = Some(chunk);
+        let mut done = Vec::new();
+        while let Some(chunk) = self.waiting.get_mut(self.next).and_then(Option::take) {
+            self.next += 1;
+            if self.out.failure.is_none() {
+                self.out.failure = match &chunk.failure {
+                    Some(failure) => Some(failure.clone()),
+                    None => self.out.append(&chunk).err(),
+                };
+            }
+            done.push(chunk);
+        }
+        self.stop |= self.out.failure.is_some();
+        done
+    }
+}
+
+/// Sets `stop` and wakes the waiting workers when the worker holding it unwinds.
+struct StopOnPanic<'a, 'b>(&'a Mutex<Order<'b>>, &'a Condvar);
+
+impl Drop for StopOnPanic<'_, '_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            lock(self.0).stop = true;
+            self.1.notify_all();
+        }
+    }
+}
+
+/// A lock that a panicking worker left poisoned still guards valid data: the panic itself
+/// reaches the caller through rayon.
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 fn install(pool: &mut Option<(usize, rayon::ThreadPool)>, threads: usize, work: impl FnOnce() + Send) {
@@ -103,11 +222,11 @@ fn install(pool: &mut Option<(usize, rayon::ThreadPool)>, threads: usize, work: 
     }
 }
 
-/// Contiguous leaf ranges of about `POINTS_PER_CHUNK` points each, from the leaf starts of
-/// points sorted by leaf.
-pub(crate) fn leaf_chunks(start: &[u32], points: usize) -> Vec<Range<usize>> {
+/// Contiguous leaf ranges of about `per_chunk` points each, from the leaf starts of points
+/// sorted by leaf.
+pub(crate) fn leaf_chunks(start: &[u32], points: usize, per_chunk: usize) -> Vec<Range<usize>> {
     let leaves = start.len() - 1;
-    let chunks = (points / POINTS_PER_CHUNK).clamp(1, 1024);
+    let chunks = (points / per_chunk.max(1)).max(1);
     let mut ranges = Vec::with_capacity(chunks);
     let mut begin = 0;
     for c in 1..=chunks {
@@ -124,7 +243,7 @@ pub(crate) fn leaf_chunks(start: &[u32], points: usize) -> Vec<Range<usize>> {
     ranges
 }
 
-/// Ranges of `CANDIDATES_PER_CHUNK` Verlet candidates.
-pub(crate) fn candidate_chunks(candidates: usize) -> Vec<Range<usize>> {
-    (0..candidates).step_by(CANDIDATES_PER_CHUNK).map(|a| a..(a + CANDIDATES_PER_CHUNK).min(candidates)).collect()
+/// Ranges of `per_chunk` Verlet candidates.
+pub(crate) fn candidate_chunks(candidates: usize, per_chunk: usize) -> Vec<Range<usize>> {
+    (0..candidates).step_by(per_chunk.max(1)).map(|a| a..(a + per_chunk).min(candidates)).collect()
 }

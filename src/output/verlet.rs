@@ -15,7 +15,7 @@ use crate::options::{Layout, Options};
 use crate::output::ghosts::{validate_ghosts, GhostRule};
 use crate::output::layout::arrange;
 use crate::output::list::{NeighborList, PairBuffers, Wanted};
-use crate::output::parallel::{candidate_chunks, thread_count, Parallel, CANDIDATES_PER_CHUNK};
+use crate::output::parallel::{candidate_chunks, thread_count, Parallel, FILTER_CHUNKS, PARALLEL_CANDIDATES};
 use crate::search::{hit_mask, norm2, pair_vector, PairSink, BLOCK};
 use multiversion::multiversion;
 use std::ops::{ControlFlow, Range};
@@ -100,14 +100,22 @@ impl Verlet {
         let threads = thread_count(options, points.len());
         let candidates = self.len();
         let mut chunk_bytes = 0;
-        if threads == 1 || candidates < 2 * CANDIDATES_PER_CHUNK {
+        if threads == 1 || candidates < PARALLEL_CANDIDATES {
             let _ = self.filter(points, options, 0..candidates, &mut list.buffers);
         } else {
-            let ranges = candidate_chunks(candidates);
+            let per_chunk = parallel.chunk_items(FILTER_CHUNKS, list.buffers.wanted.row_bytes());
+            let ranges = candidate_chunks(candidates, per_chunk);
             let work = |range: &Range<usize>, _: &mut (), buffer: &mut PairBuffers| {
                 let _ = self.filter(points, options, range.clone(), buffer);
             };
-            parallel.run_chunks(threads, &ranges, &mut vec![(); ranges.len()], &mut list.buffers, work);
+            parallel.run_chunks(
+                threads,
+                (FILTER_CHUNKS, candidates),
+                &ranges,
+                &mut Vec::new(),
+                &mut list.buffers,
+                work,
+            );
             chunk_bytes = parallel.chunk_bytes();
         }
         if let Some(failure) = list.buffers.failure.take() {

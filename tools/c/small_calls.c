@@ -1,7 +1,8 @@
 /* Time of one octocell_neighbors call through the C ABI, the list reused: 0 points (the fixed
  * cost of a call), then 64, 1,000 and 32,768 points of the dense liquid of scripts/benchmarks.py
  * (jittered simple cubic at density 0.8442, periodic cube, half list with shifts, one thread),
- * with each algorithm. Prints the fastest and the median of many calls.
+ * with each algorithm. Prints the fastest and the median of many calls. With the argument
+ * `threads`: one against two threads (AUTO) at 32,768 and 1,000,000 points, in alternating rounds.
  *
  *   cc -O2 -Iinclude tools/c/small_calls.c -Ltarget/release -loctocell -Wl,-rpath,target/release -lm
  */
@@ -23,7 +24,8 @@ static int by_value(const void *a, const void *b) {
     return (x > y) - (x < y);
 }
 
-static void time_calls(int side, int calls, double cutoff, octocell_algorithm algorithm) {
+/* The dense liquid: side^3 points, jittered simple cubic at density 0.8442; its box in `box`. */
+static double *dense_liquid(int side, double box[9]) {
     int n = side * side * side;
     double spacing = cbrt(1.0 / 0.8442), length = side * spacing;
     double *points = malloc(sizeof(double) * 3 * (size_t)(n > 0 ? n : 1));
@@ -35,10 +37,16 @@ static void time_calls(int side, int calls, double cutoff, octocell_algorithm al
             points[3 * k + a] = (c[a] + 0.3 * ((double)(seed >> 16 & 0x7fff) / 32768.0 - 0.5)) * spacing;
         }
     }
-    double box[9] = {length, 0, 0, 0, length, 0, 0, 0, length};
-    if (n == 0) {
-        box[0] = box[4] = box[8] = 10.0;
+    for (int a = 0; a < 9; a++) {
+        box[a] = a % 4 == 0 ? (n > 0 ? length : 10.0) : 0.0;
     }
+    return points;
+}
+
+static void time_calls(int side, int calls, double cutoff, octocell_algorithm algorithm) {
+    int n = side * side * side;
+    double box[9];
+    double *points = dense_liquid(side, box);
     const bool periodic[3] = {true, true, true};
     octocell_options options = octocell_options_default(cutoff);
     options.n_threads = 1;
@@ -62,8 +70,45 @@ static void time_calls(int side, int calls, double cutoff, octocell_algorithm al
     free(points);
 }
 
+/* One and two threads in alternating rounds, each with its own list reused from call to call:
+ * the fastest call of each, their ratio and their search_bytes. */
+static void thread_rounds(int side, int rounds, int calls) {
+    int n = side * side * side;
+    double box[9];
+    double *points = dense_liquid(side, box);
+    const bool periodic[3] = {true, true, true};
+    octocell_neighbor_list lists[2] = {{0}, {0}};
+    double fastest[2] = {INFINITY, INFINITY};
+    for (int r = 0; r < rounds; r++) {
+        for (int t = 0; t < 2; t++) {
+            octocell_options options = octocell_options_default(2.5);
+            options.n_threads = (uint32_t)t + 1;
+            for (int k = 0; k < calls; k++) {
+                double start = now_us();
+                if (octocell_neighbors(points, (size_t)n, box, periodic, &options, &lists[t]) != OCTOCELL_OK) {
+                    fprintf(stderr, "octocell_neighbors: %s\n", octocell_last_error());
+                    exit(1);
+                }
+                double us = now_us() - start;
+                fastest[t] = us < fastest[t] ? us : fastest[t];
+            }
+        }
+    }
+    printf("%7d points, %zu pairs: 1 thread %.2f ms, search_bytes %zu; 2 threads %.2f ms, search_bytes %zu; "
+           "speedup %.2f, bytes %.2fx\n",
+           n, lists[0].length, 1e-3 * fastest[0], lists[0].search_bytes, 1e-3 * fastest[1], lists[1].search_bytes,
+           fastest[0] / fastest[1], (double)lists[1].search_bytes / (double)lists[0].search_bytes);
+    octocell_neighbor_list_free(&lists[0]);
+    octocell_neighbor_list_free(&lists[1]);
+    free(points);
+}
+
 int main(int argc, char **argv) {
-    (void)argv;
+    if (argc > 1 && argv[1][0] == 't') { /* threads: 32,768 and 1,000,000 points */
+        thread_rounds(32, 8, 5);
+        thread_rounds(100, 4, 2);
+        return 0;
+    }
     if (argc > 1) { /* one case, for a profiler */
         time_calls(4, 200000, 1.5, OCTOCELL_OCTREE);
         return 0;
