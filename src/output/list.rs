@@ -161,14 +161,16 @@ impl PairBuffers {
         self.pairs.len()
     }
 
-    /// Appends the rows of `chunk`, growing the columns as `Vec::push` would; on failure
-    /// (past the limit, out of memory) nothing is appended.
+    /// Appends the rows of `chunk`, growing the columns to the next power of two as
+    /// `Vec::push` does (so that one thread and several end with the same capacity); on
+    /// failure (past the limit, out of memory) nothing is appended.
     pub fn append(&mut self, chunk: &PairBuffers) -> Result<(), Error> {
         let rows = self.len() + chunk.len();
         if rows > self.wanted.max_rows {
             return Err(Error::TooManyPairs { limit: self.wanted.max_rows });
         }
-        if !self.try_reserve(chunk.len(), false) {
+        let grown = if rows > self.capacity() { rows.next_power_of_two() } else { rows };
+        if !self.try_reserve(grown - self.len(), true) {
             return Err(Error::OutOfMemory { pairs: rows, bytes: rows.saturating_mul(self.row_bytes()) });
         }
         self.pairs.extend_from_slice(&chunk.pairs);

@@ -2,11 +2,14 @@
  * cost of a call), then 64, 1,000 and 32,768 points of the dense liquid of scripts/benchmarks.py
  * (jittered simple cubic at density 0.8442, periodic cube, half list with shifts, one thread),
  * with each algorithm. Prints the fastest and the median of many calls. With the argument
- * `threads`: one against two threads (AUTO) at 32,768 and 1,000,000 points, in alternating rounds.
+ * `threads`: one against two threads (AUTO) at 32,768 points (direct, Verlet filter, ghosts) and
+ * 1,000,000 points, in alternating rounds, and the write bandwidth of one and two threads.
  *
- *   cc -O2 -Iinclude tools/c/small_calls.c -Ltarget/release -loctocell -Wl,-rpath,target/release -lm
+ *   cc -O2 -Iinclude tools/c/small_calls.c -Ltarget/release -loctocell -Wl,-rpath,target/release -lm -lpthread
  */
 #include <math.h>
+#include <pthread.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -71,18 +74,24 @@ static void time_calls(int side, int calls, double cutoff, octocell_algorithm al
 }
 
 /* One and two threads in alternating rounds, each with its own list reused from call to call:
- * the fastest call of each, their ratio and their search_bytes. */
-static void thread_rounds(int side, int rounds, int calls) {
+ * the fastest call of each, their ratio and their search_bytes. `mode` 0 is a direct search,
+ * 1 the Verlet filter alone (skin 0.3, the points do not move after the first call), 2 ghost
+ * mode (open box, the last eighth of the points ghosts, the newton rule). */
+static void thread_rounds(int side, int rounds, int calls, int mode) {
+    static const char *modes[] = {"direct", "Verlet filter", "ghosts"};
     int n = side * side * side;
     double box[9];
     double *points = dense_liquid(side, box);
-    const bool periodic[3] = {true, true, true};
+    const bool periodic[3] = {mode != 2, mode != 2, mode != 2};
     octocell_neighbor_list lists[2] = {{0}, {0}};
     double fastest[2] = {INFINITY, INFINITY};
     for (int r = 0; r < rounds; r++) {
         for (int t = 0; t < 2; t++) {
             octocell_options options = octocell_options_default(2.5);
             options.n_threads = (uint32_t)t + 1;
+            options.skin = mode == 1 ? 0.3 : 0.0;
+            options.ghosts = mode == 2 ? (size_t)n / 8 : 0;
+            options.newton = mode == 2;
             for (int k = 0; k < calls; k++) {
                 double start = now_us();
                 if (octocell_neighbors(points, (size_t)n, box, periodic, &options, &lists[t]) != OCTOCELL_OK) {
@@ -94,19 +103,64 @@ static void thread_rounds(int side, int rounds, int calls) {
             }
         }
     }
-    printf("%7d points, %zu pairs: 1 thread %.2f ms, search_bytes %zu; 2 threads %.2f ms, search_bytes %zu; "
-           "speedup %.2f, bytes %.2fx\n",
-           n, lists[0].length, 1e-3 * fastest[0], lists[0].search_bytes, 1e-3 * fastest[1], lists[1].search_bytes,
-           fastest[0] / fastest[1], (double)lists[1].search_bytes / (double)lists[0].search_bytes);
+    printf("%7d points, %-13s, %8zu pairs: 1 thread %7.2f ms, search_bytes %9zu; 2 threads %7.2f ms, "
+           "search_bytes %9zu; speedup %.2f, bytes %.2fx\n",
+           n, modes[mode], lists[0].length, 1e-3 * fastest[0], lists[0].search_bytes, 1e-3 * fastest[1],
+           lists[1].search_bytes, fastest[0] / fastest[1], (double)lists[1].search_bytes / (double)lists[0].search_bytes);
     octocell_neighbor_list_free(&lists[0]);
     octocell_neighbor_list_free(&lists[1]);
     free(points);
 }
 
+/* What the memory allows two threads: streaming writes of 512 MB by one thread, then by two
+ * (each half), fastest of 3. A list is written once, so this bounds its share of the speedup. */
+struct stripe {
+    uint64_t *data;
+    size_t n;
+};
+
+static void *write_stripe(void *arg) {
+    struct stripe *s = arg;
+    for (size_t k = 0; k < s->n; k++) {
+        s->data[k] = 3 * k;
+    }
+    return NULL;
+}
+
+static void write_bandwidth(void) {
+    size_t n = (size_t)64 << 20;
+    uint64_t *data = malloc(n * sizeof(uint64_t));
+    double best[2] = {INFINITY, INFINITY};
+    write_stripe(&(struct stripe){data, n}); /* map the pages first */
+    for (int r = 0; r < 3; r++) {
+        double start = now_us();
+        write_stripe(&(struct stripe){data, n});
+        double one = now_us() - start;
+        struct stripe halves[2] = {{data, n / 2}, {data + n / 2, n - n / 2}};
+        pthread_t other;
+        start = now_us();
+        pthread_create(&other, NULL, write_stripe, &halves[1]);
+        write_stripe(&halves[0]);
+        pthread_join(other, NULL);
+        double two = now_us() - start;
+        best[0] = one < best[0] ? one : best[0];
+        best[1] = two < best[1] ? two : best[1];
+    }
+    double bytes = (double)(n * sizeof(uint64_t));
+    printf("streaming writes of %.0f MB: 1 thread %.2f GB/s, 2 threads %.2f GB/s (%.2fx)\n", bytes / 1e6,
+           1e-3 * bytes / best[0], 1e-3 * bytes / best[1], best[0] / best[1]);
+    volatile uint64_t sink = data[n / 3];
+    (void)sink;
+    free(data);
+}
+
 int main(int argc, char **argv) {
     if (argc > 1 && argv[1][0] == 't') { /* threads: 32,768 and 1,000,000 points */
-        thread_rounds(32, 8, 5);
-        thread_rounds(100, 4, 2);
+        for (int mode = 0; mode < 3; mode++) {
+            thread_rounds(32, 8, 5, mode);
+        }
+        thread_rounds(100, 4, 2, 0);
+        write_bandwidth();
         return 0;
     }
     if (argc > 1) { /* one case, for a profiler */
