@@ -119,14 +119,17 @@ impl DirectSearch {
         if options.traversal == Traversal::LeafPairs {
             // Leaves holding too few points merge into larger ones (a gas); the octree is then
             // built from this sort.
-            self.morton.sort(&self.binning.coords, self.binning.dims);
-            let levels = if self.binning.reach == [1; 3] { self.morton.sparse_levels() } else { 0 };
-            if levels > 0 {
-                // Sorted again by the merged leaves: within a leaf, points keep their input
-                // order (owned points before ghosts, as the leaf loop needs).
-                self.binning.coarsen(levels);
-                self.morton.sort(&self.binning.coords, self.binning.dims);
-            }
+            let (morton, binning) = (&mut self.morton, &mut self.binning);
+            self.parallel.install(threads, || {
+                morton.sort(&binning.coords, binning.dims, threads > 1);
+                let levels = if binning.reach == [1; 3] { morton.sparse_levels() } else { 0 };
+                if levels > 0 {
+                    // Sorted again by the merged leaves: within a leaf, points keep their
+                    // input order (owned points before ghosts, as the leaf loop needs).
+                    binning.coarsen(levels);
+                    morton.sort(&binning.coords, binning.dims, threads > 1);
+                }
+            });
         }
         let cells = match options.algorithm {
             Algorithm::Grid => Cells::Grid(grid_cells(&self.binning)?),

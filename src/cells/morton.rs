@@ -4,6 +4,7 @@
 
 use crate::cells::octree::cube_depth;
 use crate::memory::{resize_exact, vec_bytes};
+use rayon::prelude::*;
 
 /// Bits per axis a `u64` key holds.
 const KEY_BITS_PER_AXIS: usize = 21;
@@ -40,6 +41,14 @@ const LEAF_COST: f64 = 800.0;
 
 /// Below this many points a comparison sort beats the passes over 2^11 counters.
 const SMALL: usize = 2048;
+/// From this many points a sort on several threads may pay.
+const PARALLEL: usize = 1 << 16;
+
+/// The spare columns a parallel pass scatters into, shared by the threads.
+struct Slots(*mut u64, *mut u32);
+// SAFETY: the threads write disjoint slots (see `sort_keys_parallel`).
+#[allow(unsafe_code)]
+unsafe impl Sync for Slots {}
 
 /// Scratch of the sort, kept from call to call.
 #[derive(Debug, Default)]
@@ -57,11 +66,80 @@ pub(crate) struct MortonSort {
 }
 
 impl MortonSort {
-    /// Sorts the points by the Morton keys of their leaves in the cube that covers `dims`.
-    pub fn sort(&mut self, coords: &[[u32; 3]], dims: [u32; 3]) {
+    /// Sorts the points by the Morton keys of their leaves in the cube that covers `dims`, on
+    /// rayon's threads when `parallel` and there are enough points (the order is the same).
+    pub fn sort(&mut self, coords: &[[u32; 3]], dims: [u32; 3], parallel: bool) {
         self.depth = cube_depth(dims);
         self.shift = self.depth.saturating_sub(KEY_BITS_PER_AXIS);
-        self.sort_keys(coords, self.shift as u32, 3 * (self.depth - self.shift) as u32);
+        let bits = 3 * (self.depth - self.shift) as u32;
+        if parallel && coords.len() >= PARALLEL {
+            self.sort_keys_parallel(coords, self.shift as u32, bits);
+        } else {
+            self.sort_keys(coords, self.shift as u32, bits);
+        }
+    }
+
+    /// `sort_keys` on rayon's threads: each pass counts the digits of contiguous blocks of
+    /// keys in parallel, gives every (digit, block) its range of slots in that order (so the
+    /// sort stays stable), and scatters the blocks in parallel.
+    fn sort_keys_parallel(&mut self, coords: &[[u32; 3]], shift: u32, bits: u32) {
+        let n = coords.len();
+        for v in [&mut self.keys, &mut self.spare_keys] {
+            resize_exact(v, n, 0);
+        }
+        for v in [&mut self.order, &mut self.spare_order] {
+            resize_exact(v, n, 0);
+        }
+        let block = n.div_ceil(4 * rayon::current_num_threads()).max(1);
+        let keys = self.keys.par_chunks_mut(block).zip(self.order.par_chunks_mut(block));
+        keys.zip(coords.par_chunks(block)).enumerate().for_each(|(b, ((keys, order), coords))| {
+            for (k, (key, c)) in keys.iter_mut().zip(coords).enumerate() {
+                *key = morton_key([c[0] >> shift, c[1] >> shift, c[2] >> shift]);
+                order[k] = (b * block + k) as u32;
+            }
+        });
+        for low in (0..bits).step_by(DIGIT as usize) {
+            let digit = |key: u64| (key >> low) as usize & ((1 << DIGIT) - 1);
+            let mut counts: Vec<Vec<usize>> = self
+                .keys
+                .par_chunks(block)
+                .map(|keys| {
+                    let mut counts = vec![0usize; 1 << DIGIT];
+                    keys.iter().for_each(|&key| counts[digit(key)] += 1);
+                    counts
+                })
+                .collect();
+            // A digit every key shares moves nothing: skip the pass.
+            if (0..1 << DIGIT).any(|d| counts.iter().map(|c| c[d]).sum::<usize>() == n) {
+                continue;
+            }
+            let mut next = 0;
+            for d in 0..1 << DIGIT {
+                for c in counts.iter_mut() {
+                    let here = c[d];
+                    c[d] = next;
+                    next += here;
+                }
+            }
+            let slots = Slots(self.spare_keys.as_mut_ptr(), self.spare_order.as_mut_ptr());
+            let blocks = self.keys.par_chunks(block).zip(self.order.par_chunks(block));
+            blocks.zip(counts.par_iter_mut()).for_each(|((keys, order), counts)| {
+                let slots = &slots;
+                for (&key, &index) in keys.iter().zip(order) {
+                    let slot = &mut counts[digit(key)];
+                    // SAFETY: the (digit, block) ranges of slots partition 0..n, each block
+                    // writes only its own, and `slot` stays inside it.
+                    #[allow(unsafe_code)]
+                    unsafe {
+                        slots.0.add(*slot).write(key);
+                        slots.1.add(*slot).write(index);
+                    }
+                    *slot += 1;
+                }
+            });
+            std::mem::swap(&mut self.keys, &mut self.spare_keys);
+            std::mem::swap(&mut self.order, &mut self.spare_order);
+        }
     }
 
     /// Whether equal keys mean equal leaves.
@@ -210,7 +288,8 @@ mod tests {
             state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (state >> 40) as u32
         };
-        for (n, range, bits) in [(0, 4, 6), (1, 4, 6), (1000, 8, 9), (5000, 1 << 20, 60), (3000, 2, 3), (9000, 64, 18)]
+        for (n, range, bits) in
+            [(0, 4, 6), (1, 4, 6), (1000, 8, 9), (5000, 1 << 20, 60), (3000, 2, 3), (9000, 64, 18), (70_000, 100, 21)]
         {
             let coords: Vec<[u32; 3]> =
                 (0..n).map(|_| [random() % range, random() % range, random() % range]).collect();
@@ -221,6 +300,9 @@ mod tests {
             assert_eq!(sort.order, want, "n {n}");
             let keys: Vec<u64> = want.iter().map(|&i| morton_key(coords[i as usize])).collect();
             assert_eq!(sort.keys, keys, "n {n}: the keys in sorted order");
+            let mut parallel = MortonSort::default();
+            parallel.sort_keys_parallel(&coords, 0, bits);
+            assert_eq!((parallel.order, parallel.keys), (want, keys), "n {n}: on threads");
         }
     }
 }
