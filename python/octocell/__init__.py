@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import ctypes
 import numbers
+import sys
 import threading
 from typing import Any, Optional, Sequence, Tuple, Union
 
@@ -176,6 +177,7 @@ class NeighborList:
         self.max_pairs = None if max_pairs is None else _count(max_pairs, "max_pairs", minimum=1)
         self._lock = threading.Lock()
         self._list = LibraryList()
+        self._lent = False  # whether arrays of the last compute view self._list
         self.cell_bytes = 0
         self.search_bytes = 0
 
@@ -248,6 +250,10 @@ class NeighborList:
         options.return_vectors = "D" in quantities
         pbc_c = (ctypes.c_bool * 3)(*[bool(p) for p in pbc])
         with self._lock:
+            if self._lent and not _unreferenced(self._list):
+                # Arrays of the last compute still view its list: fill a new one.
+                self._list = LibraryList()
+            self._lent = False
             owner = self._list
             status = _lib.octocell_neighbors(
                 positions.ctypes.data,
@@ -291,10 +297,17 @@ class NeighborList:
                     out.append(view(lst.distances, ctypes.c_double, (n,)))
                 elif q == "D":
                     out.append(view(lst.vectors, ctypes.c_double, (n, 3)))
-            if not copy and n > 0 and ("d" in quantities or "D" in quantities):
-                # The views own this library list now: the next compute fills a new one.
-                self._list = LibraryList()
+            # Views of this list keep it alive; the next compute reuses it only if they are gone.
+            self._lent = not copy and n > 0 and ("d" in quantities or "D" in quantities)
             return tuple(out)
+
+
+def _unreferenced(owner: LibraryList) -> bool:
+    """Whether nothing but the NeighborList holds `owner` (no array views its memory). Where the
+    interpreter cannot tell (no reference counts), it is assumed held."""
+    count = getattr(sys, "getrefcount", None)
+    # The NeighborList's attribute, this function's argument and getrefcount's own.
+    return count is not None and count(owner) <= 3
 
 
 def _self_rows(result: dict, n_points: int, in_order: bool) -> dict:

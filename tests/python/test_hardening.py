@@ -83,6 +83,27 @@ def test_views_keep_the_library_memory_alive():
     np.testing.assert_array_equal(D, kept[1])
 
 
+def test_views_gone_the_next_compute_reuses_the_list():
+    # copy=False hands out views of the library list; once they are gone, the next compute
+    # fills the same list again (no new allocation per call), while live views get a new one.
+    x, cell = system()
+    nl = octocell.NeighborList(1.2, full_list=False)
+    (d,) = nl.compute(x, cell, True, "d", copy=False)
+    first = nl._list
+    kept = d.copy()
+    (d2,) = nl.compute(system(seed=3)[0], cell, True, "d", copy=False)
+    assert nl._list is not first  # d still views the first list
+    np.testing.assert_array_equal(d, kept)
+    del d, d2
+    gc.collect()
+    second = id(nl._list)  # not the object: a reference held here would count as a view
+    (d3,) = nl.compute(x, cell, True, "d", copy=False)
+    assert id(nl._list) == second
+    np.testing.assert_array_equal(d3, kept)
+    want = octocell.NeighborList(1.2, full_list=False).compute(x, cell, True, "d")[0]
+    np.testing.assert_array_equal(d3, want)
+
+
 def test_one_object_shared_by_threads():
     nl = octocell.NeighborList(1.0, full_list=False)
     systems = [system(300, seed=s) for s in range(4)]
