@@ -169,7 +169,7 @@ impl PairBuffers {
         if rows > self.wanted.max_rows {
             return Err(Error::TooManyPairs { limit: self.wanted.max_rows });
         }
-        let grown = if rows > self.capacity() { rows.next_power_of_two() } else { rows };
+        let grown = if rows > self.capacity() { rows.next_power_of_two().min(self.wanted.max_rows) } else { rows };
         if !self.try_reserve(grown - self.len(), true) {
             return Err(Error::OutOfMemory { pairs: rows, bytes: rows.saturating_mul(self.row_bytes()) });
         }

@@ -16,7 +16,7 @@ const CHUNK_BYTES: usize = 64 * 1024;
 /// per-chunk work small beside the search, the most leave enough chunks to balance threads).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Chunking {
-    /// Which record of the last run (`Parallel::rows_per_item`) this kind reads and writes.
+    /// Which record of the last runs (`Parallel::last_run`) this kind reads and writes.
     kind: usize,
     first: usize,
     fewest: usize,
@@ -83,16 +83,17 @@ impl Parallel {
         (CHUNK_BYTES / row_bytes * items / rows).clamp(chunking.fewest, chunking.most)
     }
 
-    /// Runs `work` over `ranges` (that cover `items` points or candidates) on `threads` threads and appends what it finds to `out` in
-    /// the order of the ranges, whatever the thread count.
+    /// Runs `work` over `ranges` (that cover `items` points or candidates) on `threads`
+    /// threads and appends what it finds to `out` in the order of the ranges, whatever the
+    /// thread count.
     ///
     /// Threads take the ranges in order, each with a state from `states` (made by `Default`
     /// when there are too few; all are put back) and a buffer of one chunk. A finished chunk
     /// is appended to `out` as soon as the chunks before it are, and its buffer reused: the
-    /// pairs are held twice only a few chunks at a time, never the whole list. A thread that is `threads` chunks ahead of
-    /// the first unfinished one waits, so that a stalled thread cannot make the others pile
-    /// up buffers. A chunk that ran out of memory or past the limit, or an append that would,
-    /// sets `out.failure`.
+    /// pairs are held twice only a few chunks at a time, never the whole list. A thread that
+    /// is `threads` chunks ahead of the first unfinished one waits, so that a stalled thread
+    /// cannot make the others pile up buffers. A chunk that ran out of memory or past the
+    /// limit, or an append that would, sets `out.failure`.
     pub fn run_chunks<R: Sync, C: Default + Send>(
         &mut self,
         threads: usize,
