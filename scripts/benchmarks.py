@@ -27,7 +27,9 @@ import time
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-NATIVE = os.path.join(ROOT, "target", "release", "bench_native")
+# Native codes (octocell and linkcell) are built with LTO and one codegen unit (Cargo.toml's
+# `lto` profile), as users who build for speed would.
+NATIVE = os.path.join(ROOT, "target", "lto", "bench_native")
 DENSITY = 0.8442
 PYTHON_CODES = ["octocell-python", "vesin", "matscipy", "matscipy-neighbours", "scipy", "freud", "ase"]
 
@@ -343,6 +345,22 @@ def check_counts(result):
     return problems
 
 
+MARKERS = "osD^vP*Xh<>p"
+
+
+def styles(keys):
+    """A colour and a marker of its own for each series (tab20's colours, 12 markers)."""
+    import matplotlib
+    colours = matplotlib.colormaps["tab20"].colors
+    return {k: dict(color=colours[2 * (n % 10) + n // 10 % 2], marker=MARKERS[n % len(MARKERS)])
+            for n, k in enumerate(keys)}
+
+
+def outside_legend(ax):
+    """The legend beside the axes, where it hides no data."""
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+
+
 def plot(results, out):
     import matplotlib
     matplotlib.use("Agg")
@@ -351,8 +369,9 @@ def plot(results, out):
     figures = []
     series = [r for r in results if r["name"].startswith("dense_")]
     if series:
-        fig, ax = plt.subplots(figsize=(6, 4))
+        fig, ax = plt.subplots(figsize=(8, 4.5))
         codes = [c for c in dict.fromkeys((r["code"], r["threads"]) for s in series for r in s["rows"])]
+        style = styles(codes)
         for code, threads in codes:
             xs, ys = [], []
             for s in series:
@@ -361,39 +380,41 @@ def plot(results, out):
                     xs.append(s["n"])
                     ys.append(r["median_ms"])
             if xs:
-                ax.loglog(xs, ys, "o-", label=f"{code}" + (f" x{threads}" if threads > 1 else ""))
+                ax.loglog(xs, ys, "-", label=f"{code}" + (f" x{threads}" if threads > 1 else ""),
+                          **style[code, threads])
         ax.set_xlabel("particles (dense liquid, cutoff 2.5)")
         ax.set_ylabel("ms per search")
-        ax.legend(fontsize=7)
+        outside_legend(ax)
         ax.grid(True, which="both", alpha=0.3)
         fig.tight_layout()
-        fig.savefig(os.path.join(out, "time_vs_n.png"), dpi=120)
+        fig.savefig(os.path.join(out, "time_vs_n.png"), dpi=120, bbox_inches="tight")
         figures.append("time_vs_n.png")
     series = sorted([r for r in results if r["name"].startswith("droplet_")], key=lambda r: r["box"])
     if series:
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-        codes = [c for c in dict.fromkeys((r["code"], r["threads"]) for s in series for r in s["rows"])]
-        for code, threads in codes:
-            if threads != 1:
-                continue
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 4.5))
+        codes = [c for c, t in dict.fromkeys((r["code"], r["threads"]) for s in series for r in s["rows"]) if t == 1]
+        style = styles(codes + [f"{c} cell_bytes" for c in ("octree", "grid")])
+        for code in codes:
             pts = [(s["box"] ** 3, pick(s, code)) for s in series]
             pts = [(v, r) for v, r in pts if r]
             if pts:
-                a1.loglog([v for v, _ in pts], [r["median_ms"] for _, r in pts], "o-", label=code)
-                a2.loglog([v for v, _ in pts], [max(r["rss_growth"], 1e5) for _, r in pts], "o-", label=code)
+                a1.loglog([v for v, _ in pts], [r["median_ms"] for _, r in pts], "-", label=code, **style[code])
+                a2.loglog([v for v, _ in pts], [max(r["rss_growth"], 1e5) for _, r in pts], "-", label=code,
+                          **style[code])
         for code in ("octree", "grid"):
             pts = [(s["box"] ** 3, pick(s, code)) for s in series]
             pts = [(v, r) for v, r in pts if r]
-            a2.loglog([v for v, _ in pts], [r["cell_bytes"] for _, r in pts], "s--", label=f"{code} cell_bytes")
+            a2.loglog([v for v, _ in pts], [r["cell_bytes"] for _, r in pts], "--", label=f"{code} cell_bytes",
+                      **style[f"{code} cell_bytes"])
         a1.set_xlabel("box volume (20,000-particle droplet)")
         a1.set_ylabel("ms per search")
         a2.set_xlabel("box volume")
         a2.set_ylabel("bytes (peak RSS growth; octocell cell_bytes)")
         for a in (a1, a2):
             a.grid(True, which="both", alpha=0.3)
-            a.legend(fontsize=7)
+            outside_legend(a)
         fig.tight_layout()
-        fig.savefig(os.path.join(out, "droplet_vs_volume.png"), dpi=120)
+        fig.savefig(os.path.join(out, "droplet_vs_volume.png"), dpi=120, bbox_inches="tight")
         figures.append("droplet_vs_volume.png")
     return figures
 
@@ -433,6 +454,39 @@ def targets(results):
         if fastest:
             lines.append(f"| droplet in the 1000 box: fastest peer ({fastest['code']}) / octree | >= 5 | "
                          f"{fastest['fastest_ms'] / o_big['fastest_ms']:.1f} |")
+    return lines + performance_targets(by, ratio)
+
+
+def performance_targets(by, ratio):
+    """The performance issue's (12) targets: octocell's fastest algorithm on one thread against
+    the fastest peer named, the octree against octocell's fastest, and two threads."""
+    lines = []
+
+    def fastest_octocell(system):
+        rows = [r for r in (pick(system, c) for c in ("octree", "grid", "auto")) if r]
+        return min(rows, key=lambda r: r["fastest_ms"]) if rows else None
+
+    for name, peer, goal in [("dense_1000", "linkcell", 0.6), ("dense_32768", "linkcell", 0.6),
+                             ("dense_250047", "linkcell", 0.6), ("gas", "lammps", 0.6),
+                             ("gas_100000", "lammps", 0.6), ("floor", "lammps", 0.5)]:
+        system = by.get(name)
+        if not system:
+            continue
+        best, octree = fastest_octocell(system), pick(system, "octree")
+        label = system["label"]
+        lines += [
+            f"| {label}: octocell ({best['code']}) / {peer} | <= {goal} | {ratio(best, pick(system, peer)):.2f} |",
+            f"| {label}: octree / octocell ({best['code']}) | <= 1.2 | {ratio(octree, best):.2f} |",
+        ]
+    for name in ("dense_32768", "dense_1000000"):
+        system = by.get(name)
+        one, two = (pick(system, "octree"), pick(system, "octree", 2)) if system else (None, None)
+        if one and two:
+            lines += [
+                f"| {system['label']}: octree, 1 thread / 2 threads | >= 1.8 | {ratio(one, two):.2f} |",
+                f"| {system['label']}: octree search_bytes, 2 threads / 1 | <= 1.25 | "
+                f"{two['search_bytes'] / one['search_bytes']:.2f} |",
+            ]
     return lines
 
 
@@ -446,7 +500,9 @@ def main():
     if args.run:
         print(json.dumps(run_python_code(args.run[0], args.run[1], int(args.run[2]))))
         return
-    for build in (["--bin", "bench_native", "-p", "octocell-tools"], ["-p", "octocell-c"], ["-p", "octocell-sph"]):
+    subprocess.run(["cargo", "build", "--profile", "lto", "--quiet", "--bin", "bench_native", "-p", "octocell-tools"],
+                   cwd=ROOT, check=True)
+    for build in (["-p", "octocell-c"], ["-p", "octocell-sph"]):
         subprocess.run(["cargo", "build", "--release", "--quiet", *build], cwd=ROOT, check=True)
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--disable-pip-version-check", os.path.join(ROOT, "python")],
                    check=True)
@@ -455,10 +511,13 @@ def main():
     everything = native + peers
     workdir = tempfile.mkdtemp(prefix="octocell-bench-")
     plan = []
-    sizes = [1000, 10648] if args.quick else [1000, 10648, 32768, 97336, 1000000]
+    sizes = [64, 1000, 10648] if args.quick else [64, 1000, 10648, 32768, 97336, 250047, 1000000]
     for n in sizes:
         plan.append((f"dense_{n}", f"Dense liquid, {n:,} particles", dense(n), 2.5, everything))
-    plan.append(("gas", "Dilute gas (density 0.01)", gas(), 2.5, everything))
+    plan.append(("gas", "Dilute gas, 10,000 particles (density 0.01)", gas(), 2.5, everything))
+    if not args.quick:
+        plan.append(("gas_100000", "Dilute gas, 100,000 particles (density 0.005)", gas(100_000, 0.005), 2.5,
+                     everything))
     sides = [tight_side(), 100.0] if args.quick else [tight_side(), 100.0, 300.0, 1000.0]
     for side in sides:
         plan.append((f"droplet_{side:g}", f"Droplet of 20,000 in a periodic box of side {side:g}", droplet(side=side),

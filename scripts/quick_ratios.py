@@ -46,7 +46,7 @@ def main():
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--baseline", help="another build's bench_native, timed as 'baseline'")
     args = parser.parse_args()
-    subprocess.run(["cargo", "build", "--release", "--quiet", "--bin", "bench_native", "-p", "octocell-tools"],
+    subprocess.run(["cargo", "build", "--profile", "lto", "--quiet", "--bin", "bench_native", "-p", "octocell-tools"],
                    cwd=benchmarks.ROOT, check=True)
     codes = [(c, benchmarks.NATIVE) for c in CODES]
     if args.baseline:
