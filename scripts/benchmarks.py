@@ -345,11 +345,11 @@ def check_counts(result):
     return problems
 
 
-MARKERS = "osD^vP*Xh<>p"
+MARKERS = "osD^vP*Xh<>pH8dx+"
 
 
 def styles(keys):
-    """A colour and a marker of its own for each series (tab20's colours, 12 markers)."""
+    """A colour and a marker of its own for each series (tab20's 20 colours, 17 markers)."""
     import matplotlib
     colours = matplotlib.colormaps["tab20"].colors
     return {k: dict(color=colours[2 * (n % 10) + n // 10 % 2], marker=MARKERS[n % len(MARKERS)])
