@@ -98,16 +98,12 @@ impl DirectSearch {
         validate_ghosts(points.len(), simbox, options)?;
         let threads = thread_count(options, points.len());
         let binning = &mut self.binning;
-        let mut bin = |parallel| {
-            binning.prepare(points, simbox, options.cutoff, options.inclusive, options.leaf_divisions, parallel)
-        };
-        if threads > 1 {
-            let mut result = Ok(());
-            self.parallel.install(threads, || result = bin(true));
-            result?;
-        } else {
-            bin(false)?;
-        }
+        let mut binned = Ok(());
+        self.parallel.install(threads, || {
+            let (cutoff, inclusive, divisions) = (options.cutoff, options.inclusive, options.leaf_divisions);
+            binned = binning.prepare(points, simbox, cutoff, inclusive, divisions, threads > 1);
+        });
+        binned?;
         let brute_force = match options.algorithm {
             Algorithm::BruteForce => true,
             Algorithm::Auto => auto_brute_force(&self.binning),
