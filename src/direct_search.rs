@@ -7,13 +7,15 @@ use crate::cells::grid::{grid_cells, Grid};
 use crate::cells::morton::MortonSort;
 use crate::cells::octree::{Octree, OctreeLeaves};
 use crate::cells::sorted_points::LeafSet;
+use crate::cutoffs::CutoffRule;
 use crate::error::Error;
-use crate::geometry::binning::Binning;
-use crate::geometry::simulation_box::SimulationBox;
+use crate::geometry::binning::{validate, Binning};
+use crate::geometry::simulation_box::{Basis, SimulationBox};
 use crate::memory::vec_bytes;
 use crate::options::{Algorithm, Options, Traversal, AUTO_BRUTE_FORCE_WORK, AUTO_GRID_CELLS_PER_POINT};
-use crate::output::ghosts::{validate_ghosts, GhostRule};
+use crate::output::ghosts::validate_ghosts;
 use crate::output::list::{Destination, NeighborList, PairBuffers, Wanted};
+use crate::output::pair_rule::PairRule;
 use crate::output::parallel::{leaf_chunks, thread_count, Parallel, LEAF_CHUNKS, PARALLEL_POINTS};
 use crate::search::brute_force::search_all_pairs;
 use crate::search::leaf_pairs::{search_leaves, Neighborhood};
@@ -65,13 +67,16 @@ pub(crate) struct DirectSearch {
 }
 
 impl DirectSearch {
-    /// A direct search at `options.cutoff` into `list`. On an input error `list` is untouched;
-    /// when the list runs out of memory or past `max_pairs`, it is left empty.
+    /// A direct search at `options.cutoff` into `list`, each pair then tested at its own
+    /// cutoff when there are `cutoffs` (which `options.cutoff` must cover). On an input error
+    /// `list` is untouched; when the list runs out of memory or past `max_pairs`, it is left
+    /// empty.
     pub fn search_into(
         &mut self,
         points: &[[f64; 3]],
         simbox: &SimulationBox,
         options: &Options,
+        cutoffs: Option<&CutoffRule>,
         list: &mut NeighborList,
     ) -> Result<(), Error> {
         let form = self.prepare(points, simbox, options)?;
@@ -79,7 +84,7 @@ impl DirectSearch {
         self.neighborhoods.iter_mut().for_each(Neighborhood::reset_counts);
         list.buffers.reset(Wanted::of(options));
         let threads = thread_count(options, points.len());
-        let (_, scratch_bytes) = self.run(form, options, threads, &mut list.buffers);
+        let (_, scratch_bytes) = self.run(form, options, cutoffs, threads, &mut list.buffers);
         if let Some(failure) = list.buffers.failure.take() {
             list.buffers.clear();
             return Err(failure);
@@ -90,6 +95,28 @@ impl DirectSearch {
         list.algorithm = form.algorithm();
         list.distance_tests = self.neighborhoods.iter().map(|c| c.tests).sum();
         list.leaf_visits = self.neighborhoods.iter().map(|c| c.visits).sum();
+        Ok(())
+    }
+
+    /// The list of cutoffs per pair that are all 0, after the checks of a search: no pair,
+    /// no cells.
+    pub fn no_pairs_into(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+        list: &mut NeighborList,
+    ) -> Result<(), Error> {
+        validate_ghosts(points.len(), simbox, options)?;
+        if !(options.skin.is_finite() && options.skin >= 0.0) {
+            return Err(Error::InvalidSkin(options.skin));
+        }
+        // Any positive cutoff checks the points; the box is checked by its basis.
+        validate(points, 1.0)?;
+        Basis::new(simbox)?;
+        list.buffers.reset(Wanted::of(options));
+        (list.cell_bytes, list.search_bytes, list.distance_tests, list.leaf_visits) = (0, 0, 0, 0);
+        list.algorithm = Algorithm::BruteForce;
         Ok(())
     }
 
@@ -139,16 +166,18 @@ impl DirectSearch {
     }
 
     /// Runs the search of `form` (the binning prepared) into `out`, on up to `threads`
-    /// threads. Returns whether the destination stopped it, and the bytes of its scratch.
+    /// threads, keeping the pairs within their `cutoffs` if given. Returns whether the
+    /// destination stopped it, and the bytes of its scratch.
     pub fn run<D: Destination>(
         &mut self,
         form: Form,
         options: &Options,
+        cutoffs: Option<&CutoffRule>,
         threads: usize,
         out: &mut D,
     ) -> (ControlFlow<()>, usize) {
         let b = &self.binning;
-        let rule = GhostRule::of(b.wrapped.len(), options);
+        let rule = PairRule::of(b.wrapped.len(), options, cutoffs);
         match form {
             Form::BruteForce => (search_all_pairs(b, &mut rule.sink(out)), 0),
             Form::PerParticle(Cells::Octree) => {
@@ -199,7 +228,7 @@ impl DirectSearch {
 fn leaf_pairs<L: LeafSet, D: Destination>(
     binning: &Binning,
     set: &L,
-    rule: GhostRule,
+    rule: PairRule,
     threads: usize,
     neighborhoods: &mut Vec<Neighborhood>,
     parallel: &mut Parallel,

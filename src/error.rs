@@ -105,6 +105,50 @@ pub enum Error {
         /// `Options::max_pairs`.
         limit: usize,
     },
+    /// A radius of per-point cutoffs is negative, NaN or infinite.
+    InvalidRadius {
+        /// Index of the point.
+        index: usize,
+        /// The radius given.
+        value: f64,
+    },
+    /// A point's type is not below the number of types of the cutoff matrix.
+    TypeOutOfRange {
+        /// Index of the point.
+        index: usize,
+        /// The type given.
+        value: u32,
+        /// Types of the matrix.
+        types: usize,
+    },
+    /// The cutoff matrix is not `types` x `types` for any type count.
+    CutoffMatrixShape {
+        /// Entries given.
+        entries: usize,
+    },
+    /// An entry of the cutoff matrix is negative, NaN or infinite.
+    InvalidPairCutoff {
+        /// Row (first type).
+        a: usize,
+        /// Column (second type).
+        b: usize,
+        /// The entry given.
+        value: f64,
+    },
+    /// The cutoff matrix differs from its transpose.
+    AsymmetricCutoffMatrix {
+        /// Row (first type).
+        a: usize,
+        /// Column (second type).
+        b: usize,
+    },
+    /// A per-point array of the cutoffs (radii or types) has another length than the points.
+    CutoffsLength {
+        /// Number of points.
+        points: usize,
+        /// Length of the array.
+        given: usize,
+    },
     /// The memory for the list could not be allocated.
     OutOfMemory {
         /// Pairs the list was growing to.
@@ -214,6 +258,31 @@ impl fmt::Display for Error {
                 "the list would hold more than max_pairs = {limit} pairs: raise max_pairs or lower \
                  the cutoff (the list is left empty)"
             ),
+            Error::InvalidRadius { index, value } => {
+                write!(f, "radius of point {index} must be finite and at least 0, got {value}")
+            }
+            Error::TypeOutOfRange { index, value, types } => {
+                write!(
+                    f,
+                    "type of point {index} is {value}, but the cutoff matrix has {types} types (0 to {})",
+                    types.saturating_sub(1)
+                )
+            }
+            Error::CutoffMatrixShape { entries } => {
+                write!(
+                    f,
+                    "the cutoff matrix has {entries} entries, which is not n_types x n_types for any n_types >= 1"
+                )
+            }
+            Error::InvalidPairCutoff { a, b, value } => {
+                write!(f, "cutoff of types ({a}, {b}) must be finite and at least 0, got {value}")
+            }
+            Error::AsymmetricCutoffMatrix { a, b } => {
+                write!(f, "the cutoff matrix is not symmetric: entries ({a}, {b}) and ({b}, {a}) differ")
+            }
+            Error::CutoffsLength { points, given } => {
+                write!(f, "{points} points but {given} per-point cutoff values (radii or types)")
+            }
             Error::OutOfMemory { pairs, bytes } => write!(
                 f,
                 "out of memory: {pairs} pairs would need {bytes} bytes (the list is left empty); \
@@ -250,6 +319,12 @@ mod tests {
             Error::GridTooLarge { cells: 1e9, limit: 1 << 28 },
             Error::TooManyImages { images: 2e6 },
             Error::TooManyPairs { limit: 1000 },
+            Error::InvalidRadius { index: 2, value: -1.0 },
+            Error::TypeOutOfRange { index: 1, value: 4, types: 2 },
+            Error::CutoffMatrixShape { entries: 3 },
+            Error::InvalidPairCutoff { a: 0, b: 1, value: f64::NAN },
+            Error::AsymmetricCutoffMatrix { a: 0, b: 1 },
+            Error::CutoffsLength { points: 3, given: 2 },
             Error::OutOfMemory { pairs: 1 << 30, bytes: 8 << 30 },
         ];
         for e in &all {
@@ -271,6 +346,12 @@ mod tests {
                 | Error::GridTooLarge { .. }
                 | Error::TooManyImages { .. }
                 | Error::TooManyPairs { .. }
+                | Error::InvalidRadius { .. }
+                | Error::TypeOutOfRange { .. }
+                | Error::CutoffMatrixShape { .. }
+                | Error::InvalidPairCutoff { .. }
+                | Error::AsymmetricCutoffMatrix { .. }
+                | Error::CutoffsLength { .. }
                 | Error::OutOfMemory { .. } => {}
             }
         }

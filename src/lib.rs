@@ -31,10 +31,12 @@
 //!    point at a time (`per_particle.rs`), all pairs (`brute_force.rs`); the distance tests of
 //!    8 candidates at once in AVX-512, AVX2 or portable code (`lanes.rs`); `mod.rs` holds what
 //!    they share (the pair sink, the pair vector, the ghost boundary).
-//! 4. `output/`: where the pairs go: the list and the visitor (`list.rs`), the ghost rule
-//!    (`ghosts.rs`), the Verlet candidates (`verlet.rs`), threads and chunks (`parallel.rs`).
+//! 4. `output/`: where the pairs go: the list and the visitor (`list.rs`), which pairs are
+//!    kept (`pair_rule.rs`: cutoffs per pair, the ghost rule of `ghosts.rs`), the Verlet
+//!    candidates (`verlet.rs`), threads and chunks (`parallel.rs`).
 //! 5. `direct_search.rs` resolves AUTO once and runs one search; `neighbor_search.rs` is the
-//!    state a caller keeps. Beside them: `options.rs`, `error.rs`, `memory.rs`,
+//!    state a caller keeps. Beside them: `options.rs`, `cutoffs.rs` (cutoffs per pair: radii,
+//!    or types and a matrix), `error.rs`, `memory.rs`,
 //!    `nalgebra_points.rs` (nalgebra points as rows, no copy), `io/` (structure files:
 //!    chemfiles, and octocell's own LAMMPS dump reader).
 //!
@@ -65,6 +67,7 @@
 #![doc(test(attr(deny(warnings))))]
 
 mod cells;
+mod cutoffs;
 mod direct_search;
 mod error;
 mod geometry;
@@ -78,6 +81,7 @@ mod output;
 mod search;
 
 pub use cells::grid::GRID_CELL_LIMIT;
+pub use cutoffs::PairCutoffs;
 pub use error::{Error, MAX_CUTOFF, MIN_CUTOFF, SINGULAR_BOX_TOLERANCE};
 pub use geometry::simulation_box::SimulationBox;
 pub use nalgebra_points::{rows_of_points, vectors_of_rows};
@@ -114,5 +118,28 @@ struct ReadmeExamples;
 pub fn neighbor_list(points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) -> Result<NeighborList, Error> {
     let mut search = NeighborSearch::new();
     search.compute(points, simbox, options)?;
+    Ok(search.into_list())
+}
+
+/// One search with fresh state and a cutoff per pair (see [`PairCutoffs`]);
+/// `options.cutoff` is not read.
+///
+/// # Errors
+/// See [`NeighborSearch::compute_with_cutoffs`].
+///
+/// ```
+/// use octocell::{neighbor_list_with_cutoffs, Options, PairCutoffs, SimulationBox};
+/// let points = [[0.0; 3], [0.0, 0.0, 0.9]];
+/// let list = neighbor_list_with_cutoffs(&points, &SimulationBox::open(), &Options::new(0.0), PairCutoffs::Radii(&[0.5, 0.3]));
+/// assert_eq!(list.unwrap().len(), 0); // 0.9 > 0.5 + 0.3
+/// ```
+pub fn neighbor_list_with_cutoffs(
+    points: &[[f64; 3]],
+    simbox: &SimulationBox,
+    options: &Options,
+    cutoffs: PairCutoffs,
+) -> Result<NeighborList, Error> {
+    let mut search = NeighborSearch::new();
+    search.compute_with_cutoffs(points, simbox, options, cutoffs)?;
     Ok(search.into_list())
 }

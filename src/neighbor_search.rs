@@ -1,6 +1,7 @@
 //! The state a caller keeps between searches: the direct search, the list, and the Verlet
 //! candidates.
 
+use crate::cutoffs::{CutoffRule, PairCutoffs};
 use crate::direct_search::DirectSearch;
 use crate::error::Error;
 use crate::geometry::simulation_box::SimulationBox;
@@ -87,17 +88,70 @@ impl NeighborSearch {
         simbox: &SimulationBox,
         options: &Options,
     ) -> Result<&NeighborList, Error> {
+        self.compute_rule(points, simbox, options, None)
+    }
+
+    /// As [`compute`](Self::compute), with a cutoff per pair: a radius per point or a matrix
+    /// of cutoffs per pair of types (see [`PairCutoffs`]). `options.cutoff` is not read: the
+    /// cells are built at the largest cutoff of any pair of the points, and each pair found is
+    /// kept when within its own. Everything else in `options` applies as it does to a single
+    /// cutoff: half and full lists, both tests, the Verlet skin (candidates within c_ij + skin;
+    /// other cutoffs than the build's force a build), ghosts and `newton`, layouts, threads.
+    ///
+    /// # Errors
+    /// As [`compute`](Self::compute), and a specific [`Error`] for cutoffs per pair that are
+    /// wrong: a radius or matrix entry that is negative, NaN or infinite, a type out of range,
+    /// a matrix that is not square or not symmetric, or per-point arrays of another length than
+    /// the points. The previous list is then left as it was.
+    ///
+    /// ```
+    /// use octocell::{NeighborSearch, Options, PairCutoffs, SimulationBox};
+    /// // Two types: 0-0 pairs within 1.0, 0-1 within 2.0, 1-1 never.
+    /// let matrix = [1.0, 2.0, 2.0, 0.0];
+    /// let points = [[0.0; 3], [1.5, 0.0, 0.0], [3.0, 0.0, 0.0]];
+    /// let cutoffs = PairCutoffs::Types { types: &[1, 0, 1], matrix: &matrix };
+    /// let mut search = NeighborSearch::new();
+    /// let list = search.compute_with_cutoffs(&points, &SimulationBox::open(), &Options::new(0.0), cutoffs).unwrap();
+    /// assert_eq!(list.len(), 2); // 0-1 and 1-2 at 1.5 < 2.0; 0-2 is a 1-1 pair
+    /// ```
+    pub fn compute_with_cutoffs(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+        cutoffs: PairCutoffs,
+    ) -> Result<&NeighborList, Error> {
+        let rule = CutoffRule::new(cutoffs, points.len(), options.inclusive)?;
+        if rule.largest() == 0.0 {
+            self.verlet = Verlet::default();
+            self.direct.no_pairs_into(points, simbox, options, &mut self.list)?;
+            self.list.rebuilt = true;
+            arrange(&mut self.list, options.layout, points.len(), options.return_shifts)?;
+            return Ok(&self.list);
+        }
+        self.compute_rule(points, simbox, &options.cutoff(rule.largest()), Some(&rule))
+    }
+
+    /// `compute` with the cutoffs per pair of `cutoffs`, if any (`options.cutoff` covers them).
+    fn compute_rule(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+        cutoffs: Option<&CutoffRule>,
+    ) -> Result<&NeighborList, Error> {
         let filled = if options.skin == 0.0 {
             self.verlet = Verlet::default();
-            let filled = self.direct.search_into(points, simbox, options, &mut self.list);
+            let filled = self.direct.search_into(points, simbox, options, cutoffs, &mut self.list);
             if filled.is_ok() {
                 self.builds += 1;
                 self.list.rebuilt = true;
             }
             filled
         } else {
-            self.update_candidates(points, simbox, options).and_then(|rebuilt| {
-                self.verlet.filter_into_list(points, options, rebuilt, &mut self.direct.parallel, &mut self.list)
+            self.update_candidates(points, simbox, options, cutoffs).and_then(|rebuilt| {
+                let parallel = &mut self.direct.parallel;
+                self.verlet.filter_into_list(points, options, cutoffs, rebuilt, parallel, &mut self.list)
             })
         };
         if let Err(error) = filled {
@@ -163,14 +217,71 @@ impl NeighborSearch {
     where
         F: FnMut(Pair) -> ControlFlow<()>,
     {
+        self.visit_rule(points, simbox, options, None, visit)
+    }
+
+    /// As [`for_each_pair`](Self::for_each_pair), with a cutoff per pair, as
+    /// [`compute_with_cutoffs`](Self::compute_with_cutoffs) takes them.
+    ///
+    /// # Errors
+    /// As [`compute_with_cutoffs`](Self::compute_with_cutoffs); on error `visit` is never
+    /// called.
+    ///
+    /// ```
+    /// use octocell::{NeighborSearch, Options, PairCutoffs, SimulationBox};
+    /// use std::ops::ControlFlow;
+    /// let points = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    /// let radii = [0.5, 0.6, 0.4];
+    /// let mut found = Vec::new();
+    /// let flow = NeighborSearch::new()
+    ///     .for_each_pair_with_cutoffs(&points, &SimulationBox::open(), &Options::new(0.0), PairCutoffs::Radii(&radii), |p| {
+    ///         found.push((p.i, p.j));
+    ///         ControlFlow::Continue(())
+    ///     })
+    ///     .unwrap();
+    /// assert!(flow.is_continue());
+    /// assert_eq!(found, [(0, 1)]); // 1.0 < 1.1, but 0-2 at 1.0 is not < 0.9
+    /// ```
+    pub fn for_each_pair_with_cutoffs<F>(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+        cutoffs: PairCutoffs,
+        visit: F,
+    ) -> Result<ControlFlow<()>, Error>
+    where
+        F: FnMut(Pair) -> ControlFlow<()>,
+    {
+        let rule = CutoffRule::new(cutoffs, points.len(), options.inclusive)?;
+        if rule.largest() == 0.0 {
+            let mut empty = NeighborList::default();
+            self.direct.no_pairs_into(points, simbox, options, &mut empty)?;
+            return Ok(ControlFlow::Continue(()));
+        }
+        self.visit_rule(points, simbox, &options.cutoff(rule.largest()), Some(&rule), visit)
+    }
+
+    /// `for_each_pair` with the cutoffs per pair of `cutoffs`, if any.
+    fn visit_rule<F>(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+        cutoffs: Option<&CutoffRule>,
+        visit: F,
+    ) -> Result<ControlFlow<()>, Error>
+    where
+        F: FnMut(Pair) -> ControlFlow<()>,
+    {
         let mut sink = VisitorSink { full: options.full, visit };
         if options.skin != 0.0 {
-            self.update_candidates(points, simbox, options)?;
-            return Ok(self.verlet.filter(points, options, 0..self.verlet.len(), &mut sink));
+            self.update_candidates(points, simbox, options, cutoffs)?;
+            return Ok(self.verlet.filter(points, options, cutoffs, 0..self.verlet.len(), &mut sink));
         }
         let form = self.direct.prepare(points, simbox, options)?;
         self.builds += 1;
-        Ok(self.direct.run(form, options, 1, &mut sink).0)
+        Ok(self.direct.run(form, options, cutoffs, 1, &mut sink).0)
     }
 
     /// Brings the Verlet candidates up to date, searching at cutoff + skin when a build is
@@ -180,10 +291,12 @@ impl NeighborSearch {
         points: &[[f64; 3]],
         simbox: &SimulationBox,
         options: &Options,
+        cutoffs: Option<&CutoffRule>,
     ) -> Result<bool, Error> {
         let direct = &mut self.direct;
-        let rebuilt =
-            self.verlet.update(points, simbox, options, |o, list| direct.search_into(points, simbox, o, list))?;
+        let rebuilt = self
+            .verlet
+            .update(points, simbox, options, cutoffs, |o, c, list| direct.search_into(points, simbox, o, c, list))?;
         self.builds += rebuilt as u64;
         Ok(rebuilt)
     }

@@ -11,14 +11,12 @@
 //!   from owned to ghost is then the negative of the one the other process sees, so exactly
 //!   one of the two processes keeps the pair and the union over processes holds it once.
 //!
-//! One sink does it all, wrapped around every search and every Verlet filter, so every
-//! algorithm and traversal follows the same rule.
+//! One sink does it all (`output/pair_rule.rs`), wrapped around every search and every Verlet
+//! filter, so every algorithm and traversal follows the same rule.
 
 use crate::error::Error;
 use crate::geometry::simulation_box::SimulationBox;
 use crate::options::Options;
-use crate::search::{owned_points, PairSink};
-use std::ops::ControlFlow;
 
 /// The newton-on rule of an owned-ghost pair with vector r = x_ghost - x_owned: the ghost is
 /// kept when r is lexicographically positive in (z, y, x), the rule of LAMMPS's
@@ -56,49 +54,4 @@ pub(crate) fn validate_ghosts(points: usize, simbox: &SimulationBox, options: &O
         return Err(Error::GhostsInPeriodicBox);
     }
     Ok(())
-}
-
-/// The ghost rule of one call: the boundary the leaf loop also takes, and `newton`.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct GhostRule {
-    /// The ghost boundary, [`owned_points`].
-    pub owned: u32,
-    pub newton: bool,
-}
-
-impl GhostRule {
-    pub fn of(points: usize, options: &Options) -> Self {
-        GhostRule { owned: owned_points(points, options.ghosts), newton: options.newton }
-    }
-
-    /// `inner` behind the rule.
-    pub fn sink<S: PairSink>(self, inner: &mut S) -> GhostSink<'_, S> {
-        GhostSink { rule: self, inner }
-    }
-}
-
-/// Applies the ghost rule to the pairs found and hands the rest on. Without ghosts every index
-/// is below the boundary and each pair passes through one comparison.
-pub(crate) struct GhostSink<'a, S> {
-    rule: GhostRule,
-    inner: &'a mut S,
-}
-
-impl<S: PairSink> PairSink for GhostSink<'_, S> {
-    #[inline(always)]
-    fn pair(&mut self, i: u32, j: u32, shift: [i32; 3], r: [f64; 3], d2: f64) -> ControlFlow<()> {
-        let (i_owned, j_owned) = (i < self.rule.owned, j < self.rule.owned);
-        if i_owned && j_owned {
-            return self.inner.pair(i, j, shift, r, d2);
-        }
-        if !i_owned && !j_owned {
-            return ControlFlow::Continue(());
-        }
-        // Ghost mode has no periodic axis: shifts are zero, so orienting is negating r.
-        let (i, j, r) = if i_owned { (i, j, r) } else { (j, i, [-r[0], -r[1], -r[2]]) };
-        if self.rule.newton && !ghost_is_above(r) {
-            return ControlFlow::Continue(());
-        }
-        self.inner.pair(i, j, shift, r, d2)
-    }
 }

@@ -7,14 +7,16 @@
 //! largest displacements add up to at most the skin. The filter then applies the same cutoff
 //! test as a direct search to the current positions.
 
+use crate::cutoffs::{CutoffRule, CutoffValues};
 use crate::error::{Error, MAX_CUTOFF};
 use crate::geometry::binning::{squared_limit, validate};
 use crate::geometry::simulation_box::{Basis, SimulationBox};
 use crate::memory::vec_bytes;
 use crate::options::{Layout, Options};
-use crate::output::ghosts::{validate_ghosts, GhostRule};
+use crate::output::ghosts::validate_ghosts;
 use crate::output::layout::arrange;
 use crate::output::list::{NeighborList, PairBuffers, Wanted};
+use crate::output::pair_rule::PairRule;
 use crate::output::parallel::{candidate_chunks, thread_count, Parallel, FILTER_CHUNKS, PARALLEL_CANDIDATES};
 use crate::search::{hit_mask, norm2, pair_vector, PairSink, BLOCK};
 use multiversion::multiversion;
@@ -40,6 +42,8 @@ struct Built {
     simbox: SimulationBox,
     basis: Basis,
     options: Options,
+    /// The cutoffs per pair of the build, if any.
+    cutoffs: Option<CutoffValues>,
     /// Largest |coordinate| or box entry at the build.
     scale: f64,
 }
@@ -48,13 +52,16 @@ impl Verlet {
     /// Brings the candidates up to date for these inputs: checks them as a direct search
     /// would (also when the candidates are reused), and when a build is due runs `build` (a
     /// direct search with the given options into the given list) at cutoff + skin. Returns
-    /// whether it built. On error the caller's list is untouched and the next call builds.
+    /// whether it built. With `cutoffs` per pair, the candidates are the pairs within
+    /// c_ij + skin, and other cutoffs than the build's force a build. On error the caller's list
+    /// is untouched and the next call builds.
     pub fn update(
         &mut self,
         points: &[[f64; 3]],
         simbox: &SimulationBox,
         options: &Options,
-        build: impl FnOnce(&Options, &mut NeighborList) -> Result<(), Error>,
+        cutoffs: Option<&CutoffRule>,
+        build: impl FnOnce(&Options, Option<&CutoffRule>, &mut NeighborList) -> Result<(), Error>,
     ) -> Result<bool, Error> {
         if !(options.skin.is_finite() && options.skin >= 0.0) {
             return Err(Error::InvalidSkin(options.skin));
@@ -66,11 +73,16 @@ impl Verlet {
             return Err(Error::SkinOutOfRange { cutoff: options.cutoff, skin: options.skin });
         }
         validate_ghosts(points.len(), simbox, options)?;
-        if !self.needs_rebuild(points, simbox, options) {
+        if !self.needs_rebuild(points, simbox, options, cutoffs) {
             return Ok(false);
         }
         let build_options = Self::build_options(options, simbox);
-        let built = build(&build_options, &mut self.candidates).and_then(|()| {
+        let build_cutoffs = cutoffs.map(|c| {
+            let mut c = c.clone();
+            c.set_test(options.skin, true);
+            c
+        });
+        let built = build(&build_options, build_cutoffs.as_ref(), &mut self.candidates).and_then(|()| {
             // Half candidates in (i, j, S) order give a filtered list in that order: a sorted
             // layout then costs a check, not a sort, between builds.
             let layout = if options.full { Layout::Pairs } else { options.layout };
@@ -81,7 +93,7 @@ impl Verlet {
             self.clear();
         }
         built?;
-        self.record(points, simbox, options);
+        self.record(points, simbox, options, cutoffs);
         Ok(true)
     }
 
@@ -92,6 +104,7 @@ impl Verlet {
         &self,
         points: &[[f64; 3]],
         options: &Options,
+        cutoffs: Option<&CutoffRule>,
         rebuilt: bool,
         parallel: &mut Parallel,
         list: &mut NeighborList,
@@ -101,12 +114,12 @@ impl Verlet {
         let candidates = self.len();
         let mut chunk_bytes = 0;
         if threads == 1 || candidates < PARALLEL_CANDIDATES {
-            let _ = self.filter(points, options, 0..candidates, &mut list.buffers);
+            let _ = self.filter(points, options, cutoffs, 0..candidates, &mut list.buffers);
         } else {
             let per_chunk = parallel.chunk_items(FILTER_CHUNKS, list.buffers.wanted.row_bytes());
             let ranges = candidate_chunks(candidates, per_chunk);
             let work = |range: &Range<usize>, _: &mut (), buffer: &mut PairBuffers| {
-                let _ = self.filter(points, options, range.clone(), buffer);
+                let _ = self.filter(points, options, cutoffs, range.clone(), buffer);
             };
             parallel.run_chunks(
                 threads,
@@ -134,11 +147,24 @@ impl Verlet {
     }
 
     /// Whether the candidates must be rebuilt for these (validated) inputs.
-    fn needs_rebuild(&self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) -> bool {
+    fn needs_rebuild(
+        &self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+        cutoffs: Option<&CutoffRule>,
+    ) -> bool {
         let mut largest = [0.0f64; 2];
         let same_input = match &self.built_for {
             Some(b) => {
-                same_box(&b.simbox, simbox) && same_build(&b.options, options) && points.len() == self.reference.len()
+                same_box(&b.simbox, simbox)
+                    && same_build(&b.options, options)
+                    && points.len() == self.reference.len()
+                    && match (cutoffs, &b.cutoffs) {
+                        (None, None) => true,
+                        (Some(now), Some(then)) => now.same_cutoffs(then),
+                        _ => false,
+                    }
             }
             None => false,
         };
@@ -174,12 +200,13 @@ impl Verlet {
     }
 
     /// Records the inputs the candidates now in `self.candidates` were built from.
-    fn record(&mut self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) {
+    fn record(&mut self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options, cutoffs: Option<&CutoffRule>) {
         let basis = Basis::new(simbox).expect("the build validated the box");
         let scale = basis.coordinate_scale(points);
         self.reference.clear();
         self.reference.extend_from_slice(points);
-        self.built_for = Some(Built { simbox: *simbox, basis, options: *options, scale });
+        let cutoffs = cutoffs.map(CutoffRule::values);
+        self.built_for = Some(Built { simbox: *simbox, basis, options: *options, cutoffs, scale });
     }
 
     /// Forgets the build: the next call rebuilds.
@@ -189,24 +216,27 @@ impl Verlet {
 
     /// Bytes of the state kept between calls (candidates and reference positions).
     pub fn bytes(&self) -> usize {
-        self.candidates.output_bytes() + vec_bytes(&self.reference)
+        let cutoffs = self.built_for.as_ref().and_then(|b| b.cutoffs.as_ref()).map_or(0, CutoffValues::bytes);
+        self.candidates.output_bytes() + vec_bytes(&self.reference) + cutoffs
     }
 
     pub fn len(&self) -> usize {
         self.candidates.len()
     }
 
-    /// Hands every candidate in `range` that is within the cutoff at `points` to `sink`, with
-    /// the vector r_ij = (x_j - x_i) + S . box of the input positions.
+    /// Hands every candidate in `range` that is within the cutoff (and its own cutoff, with
+    /// `cutoffs` per pair) at `points` to `sink`, with the vector r_ij = (x_j - x_i) + S . box
+    /// of the input positions.
     pub fn filter<S: PairSink>(
         &self,
         points: &[[f64; 3]],
         options: &Options,
+        cutoffs: Option<&CutoffRule>,
         range: Range<usize>,
         sink: &mut S,
     ) -> ControlFlow<()> {
         let built = self.built_for.as_ref().expect("filter after a build");
-        let mut sink = GhostRule::of(points.len(), options).sink(sink);
+        let mut sink = PairRule::of(points.len(), options, cutoffs).sink(sink);
         let limit = squared_limit(options.cutoff * options.cutoff, options.inclusive);
         let pairs = &self.candidates.pairs()[range.clone()];
         match self.candidates.shifts() {

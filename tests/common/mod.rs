@@ -45,6 +45,18 @@ pub fn oriented(list: &NeighborList) -> Vec<(u32, u32, [i32; 3])> {
 /// An oracle that shares no code with the library: every i <= j and every shift in a range
 /// wide enough for the unwrapped input, testing x_j - x_i + S . box directly.
 pub fn naive_pairs(points: &[[f64; 3]], simbox: &SimulationBox, cutoff: f64, inclusive: bool) -> Vec<Key> {
+    let c2 = cutoff * cutoff;
+    naive_pairs_by(points, simbox, cutoff, |_, _, d2| d2 < c2 || inclusive && d2 <= c2)
+}
+
+/// The oracle with a test per pair: `keep(i, j, d2)` for every i <= j and shift within
+/// `reach`, the largest cutoff of any pair.
+pub fn naive_pairs_by(
+    points: &[[f64; 3]],
+    simbox: &SimulationBox,
+    cutoff: f64,
+    keep: impl Fn(usize, usize, f64) -> bool,
+) -> Vec<Key> {
     let rows = simbox.rows();
     let periodic = simbox.periodic();
     // |S . box| <= |x_j - x_i| + cutoff <= diameter + cutoff, and |S . box| >= |S_k| h_k with
@@ -79,7 +91,6 @@ pub fn naive_pairs(points: &[[f64; 3]], simbox: &SimulationBox, cutoff: f64, inc
         let h = (gram_det(&periodic_rows) / gram_det(&others)).sqrt();
         range[k] = ((diameter + cutoff) / h).ceil() as i32 + 1;
     }
-    let c2 = cutoff * cutoff;
     let mut out = Vec::new();
     for sx in -range[0]..=range[0] {
         for sy in -range[1]..=range[1] {
@@ -102,7 +113,7 @@ pub fn naive_pairs(points: &[[f64; 3]], simbox: &SimulationBox, cutoff: f64, inc
                             points[j][2] - points[i][2] + v[2],
                         ];
                         let d2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-                        if d2 < c2 || inclusive && d2 <= c2 {
+                        if keep(i, j, d2) {
                             out.push(canonical(i as u32, j as u32, s));
                         }
                     }

@@ -1,0 +1,63 @@
+//! Which of the pairs a search finds are kept: those within their own cutoff when cutoffs
+//! differ from pair to pair (`cutoffs.rs`), and the ghost rule (`ghosts.rs`). One sink applies
+//! both, wrapped around every search and every Verlet build and filter, so every algorithm and
+//! traversal follows the same rules.
+
+use crate::cutoffs::CutoffRule;
+use crate::options::Options;
+use crate::output::ghosts::ghost_is_above;
+use crate::search::{owned_points, PairSink};
+use std::ops::ControlFlow;
+
+/// The rules of one call: the ghost boundary the leaf loop also takes, `newton`, and the
+/// cutoffs per pair if there are any.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PairRule<'c> {
+    /// The ghost boundary, [`owned_points`].
+    pub owned: u32,
+    pub newton: bool,
+    pub cutoffs: Option<&'c CutoffRule<'c>>,
+}
+
+impl<'c> PairRule<'c> {
+    pub fn of(points: usize, options: &Options, cutoffs: Option<&'c CutoffRule<'c>>) -> Self {
+        PairRule { owned: owned_points(points, options.ghosts), newton: options.newton, cutoffs }
+    }
+
+    /// `inner` behind the rules.
+    pub fn sink<S: PairSink>(self, inner: &mut S) -> RuleSink<'_, 'c, S> {
+        RuleSink { rule: self, inner }
+    }
+}
+
+/// Applies the rules to the pairs found and hands the rest on. Without ghosts every index is
+/// below the boundary, and without cutoffs per pair there is nothing to test: each pair then
+/// passes through two predictable branches.
+pub(crate) struct RuleSink<'a, 'c, S> {
+    rule: PairRule<'c>,
+    inner: &'a mut S,
+}
+
+impl<S: PairSink> PairSink for RuleSink<'_, '_, S> {
+    #[inline(always)]
+    fn pair(&mut self, i: u32, j: u32, shift: [i32; 3], r: [f64; 3], d2: f64) -> ControlFlow<()> {
+        if let Some(cutoffs) = self.rule.cutoffs {
+            if !cutoffs.keeps(i, j, d2) {
+                return ControlFlow::Continue(());
+            }
+        }
+        let (i_owned, j_owned) = (i < self.rule.owned, j < self.rule.owned);
+        if i_owned && j_owned {
+            return self.inner.pair(i, j, shift, r, d2);
+        }
+        if !i_owned && !j_owned {
+            return ControlFlow::Continue(());
+        }
+        // Ghost mode has no periodic axis: shifts are zero, so orienting is negating r.
+        let (i, j, r) = if i_owned { (i, j, r) } else { (j, i, [-r[0], -r[1], -r[2]]) };
+        if self.rule.newton && !ghost_is_above(r) {
+            return ControlFlow::Continue(());
+        }
+        self.inner.pair(i, j, shift, r, d2)
+    }
+}
