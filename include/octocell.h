@@ -180,6 +180,7 @@ typedef enum octocell_status {
    * A periodic box row is so long that its length overflows a double.
    */
   OCTOCELL_BOX_OVERFLOW = 17,
+  OCTOCELL_INVALID_CUTOFFS = 18,
 } octocell_status;
 
 /**
@@ -279,12 +280,6 @@ typedef struct octocell_options {
   size_t struct_size;
 } octocell_options;
 
-/**
- * A neighbour list. Zero-initialise before first use (`octocell_neighbor_list list = {0};`),
- * pass it to `octocell_neighbors` as often as needed (its buffers are reused), release it with
- * `octocell_neighbor_list_free`. Its arrays belong to the library and stay valid until the
- * next successful `octocell_neighbors` or `octocell_neighbor_list_free` on the same list.
- */
 typedef struct octocell_neighbor_list {
   /**
    * Number of pairs.
@@ -328,6 +323,29 @@ typedef struct octocell_neighbor_list {
    */
   void *opaque;
 } octocell_neighbor_list;
+
+/**
+ * A neighbour list. Zero-initialise before first use (`octocell_neighbor_list list = {0};`),
+ * pass it to `octocell_neighbors` as often as needed (its buffers are reused), release it with
+ * `octocell_neighbor_list_free`. Its arrays belong to the library and stay valid until the
+ * next successful `octocell_neighbors` or `octocell_neighbor_list_free` on the same list.
+ * Cutoffs that differ from pair to pair, for `octocell_neighbors_with_cutoffs` and
+ * `octocell_visit_pairs_with_cutoffs`. Give exactly one of:
+ * - `radii`: one radius per point (finite, at least 0); a pair counts when its distance is
+ *   below r_i + r_j (at most r_i + r_j with `inclusive`). `types` and `matrix` are NULL.
+ * - `types` and `matrix`: one type per point (0 to `n_types` - 1) and a symmetric
+ *   `n_types` x `n_types` row-major matrix of finite cutoffs of at least 0; a pair counts
+ *   when its distance is below matrix[types[i] * n_types + types[j]]. `radii` is NULL.
+ *
+ * A pair cutoff of 0 keeps no pair, in both conventions. The library reads the arrays during
+ * the call only.
+ */
+typedef struct octocell_pair_cutoffs {
+  const double *radii;
+  const uint32_t *types;
+  const double *matrix;
+  size_t n_types;
+} octocell_pair_cutoffs;
 
 /**
  * Called by `octocell_visit_pairs` for each pair: r_ij = x_j - x_i + shift . box is `vector`
@@ -391,6 +409,29 @@ enum octocell_status octocell_neighbors(const double *points,
                                         struct octocell_neighbor_list *list);
 
 /**
+ * As `octocell_neighbors`, with a cutoff per pair from `cutoffs` (see
+ * `octocell_pair_cutoffs`): `options->cutoff` is not read. The cells are built at the largest
+ * cutoff of any pair of the points, and each pair found is kept when within its own. Every
+ * other option applies as it does to one cutoff: half and full lists, `inclusive`, the
+ * Verlet skin (candidates within c_ij + skin; other cutoffs than the build's force a build),
+ * ghosts and `newton`, layouts, threads.
+ *
+ * Returns what `octocell_neighbors` returns, OCTOCELL_NULL_POINTER for a NULL `cutoffs` or a
+ * NULL array it needs, and OCTOCELL_INVALID_CUTOFFS for cutoffs that are wrong: both or
+ * neither of `radii` and `types` given, a radius or matrix entry that is negative, NaN or
+ * infinite, a type out of range, `n_types` 0 or a matrix that is not symmetric. On failure
+ * nothing is written to `list`.
+ */
+OCTOCELL_API
+enum octocell_status octocell_neighbors_with_cutoffs(const double *points,
+                                                     size_t n_points,
+                                                     const double *box,
+                                                     const bool *periodic,
+                                                     const struct octocell_options *options,
+                                                     const struct octocell_pair_cutoffs *cutoffs,
+                                                     struct octocell_neighbor_list *list);
+
+/**
  * Number of cell searches `list` has run since it was zeroed: one per successful
  * `octocell_neighbors` call without a skin, one per rebuild of the Verlet candidates with one.
  * 0 for NULL or a zeroed list.
@@ -413,6 +454,22 @@ enum octocell_status octocell_visit_pairs(const double *points,
                                           const struct octocell_options *options,
                                           octocell_pair_callback callback,
                                           void *user_data);
+
+/**
+ * As `octocell_visit_pairs`, with a cutoff per pair from `cutoffs`, as
+ * `octocell_neighbors_with_cutoffs` takes them (`options->cutoff` is not read). Returns
+ * OCTOCELL_OK or a failure status of `octocell_neighbors_with_cutoffs`, in which case the
+ * callback was never called.
+ */
+OCTOCELL_API
+enum octocell_status octocell_visit_pairs_with_cutoffs(const double *points,
+                                                       size_t n_points,
+                                                       const double *box,
+                                                       const bool *periodic,
+                                                       const struct octocell_options *options,
+                                                       const struct octocell_pair_cutoffs *cutoffs,
+                                                       octocell_pair_callback callback,
+                                                       void *user_data);
 
 /**
  * Releases the library state of `list` and zeroes it. NULL-safe and idempotent: freeing a

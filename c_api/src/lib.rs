@@ -11,7 +11,7 @@
 #![allow(clippy::missing_safety_doc)] // the safety contract of each function is in its doc comment
 #![deny(unsafe_op_in_unsafe_fn, clippy::undocumented_unsafe_blocks)]
 
-use octocell_core::{Algorithm, Error, Layout, NeighborSearch, Options, SimulationBox, Traversal};
+use octocell_core::{Algorithm, Error, Layout, NeighborSearch, Options, PairCutoffs, SimulationBox, Traversal};
 use std::borrow::Cow;
 use std::cell::{Cell, RefCell};
 use std::ffi::{c_char, c_void, CStr, CString};
@@ -91,6 +91,7 @@ pub enum octocell_status {
     OCTOCELL_OUT_OF_MEMORY = 16,
     /// A periodic box row is so long that its length overflows a double.
     OCTOCELL_BOX_OVERFLOW = 17,
+    OCTOCELL_INVALID_CUTOFFS = 18,
 }
 
 /// Which search runs. All return the same pairs.
@@ -208,6 +209,25 @@ const OLDEST_OPTIONS_SIZE: usize = OPTIONS_SIZE;
 /// pass it to `octocell_neighbors` as often as needed (its buffers are reused), release it with
 /// `octocell_neighbor_list_free`. Its arrays belong to the library and stay valid until the
 /// next successful `octocell_neighbors` or `octocell_neighbor_list_free` on the same list.
+/// Cutoffs that differ from pair to pair, for `octocell_neighbors_with_cutoffs` and
+/// `octocell_visit_pairs_with_cutoffs`. Give exactly one of:
+/// - `radii`: one radius per point (finite, at least 0); a pair counts when its distance is
+///   below r_i + r_j (at most r_i + r_j with `inclusive`). `types` and `matrix` are NULL.
+/// - `types` and `matrix`: one type per point (0 to `n_types` - 1) and a symmetric
+///   `n_types` x `n_types` row-major matrix of finite cutoffs of at least 0; a pair counts
+///   when its distance is below matrix[types[i] * n_types + types[j]]. `radii` is NULL.
+///
+/// A pair cutoff of 0 keeps no pair, in both conventions. The library reads the arrays during
+/// the call only.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct octocell_pair_cutoffs {
+    pub radii: *const f64,
+    pub types: *const u32,
+    pub matrix: *const f64,
+    pub n_types: usize,
+}
+
 #[repr(C)]
 #[derive(Debug)]
 pub struct octocell_neighbor_list {
@@ -278,6 +298,12 @@ fn status_of(error: &Error) -> octocell_status {
         Error::TooManyImages { .. } => OCTOCELL_TOO_MANY_IMAGES,
         Error::TooManyPairs { .. } => OCTOCELL_TOO_MANY_PAIRS,
         Error::OutOfMemory { .. } => OCTOCELL_OUT_OF_MEMORY,
+        Error::InvalidRadius { .. }
+        | Error::TypeOutOfRange { .. }
+        | Error::CutoffMatrixShape { .. }
+        | Error::InvalidPairCutoff { .. }
+        | Error::AsymmetricCutoffMatrix { .. }
+        | Error::CutoffsLength { .. } => OCTOCELL_INVALID_CUTOFFS,
         // A kind of error the crate added and this ABI has no code for yet.
         _ => OCTOCELL_INTERNAL_ERROR,
     }
@@ -566,46 +592,175 @@ pub unsafe extern "C" fn octocell_neighbors(
     options: *const octocell_options,
     list: *mut octocell_neighbor_list,
 ) -> octocell_status {
+    // SAFETY: the pointers follow the contract documented above.
+    guarded(|| unsafe { neighbors(points, n_points, r#box, periodic, options, ptr::null(), list) })
+}
+
+/// As `octocell_neighbors`, with a cutoff per pair from `cutoffs` (see
+/// `octocell_pair_cutoffs`): `options->cutoff` is not read. The cells are built at the largest
+/// cutoff of any pair of the points, and each pair found is kept when within its own. Every
+/// other option applies as it does to one cutoff: half and full lists, `inclusive`, the
+/// Verlet skin (candidates within c_ij + skin; other cutoffs than the build's force a build),
+/// ghosts and `newton`, layouts, threads.
+///
+/// Returns what `octocell_neighbors` returns, OCTOCELL_NULL_POINTER for a NULL `cutoffs` or a
+/// NULL array it needs, and OCTOCELL_INVALID_CUTOFFS for cutoffs that are wrong: both or
+/// neither of `radii` and `types` given, a radius or matrix entry that is negative, NaN or
+/// infinite, a type out of range, `n_types` 0 or a matrix that is not symmetric. On failure
+/// nothing is written to `list`.
+#[no_mangle]
+pub unsafe extern "C" fn octocell_neighbors_with_cutoffs(
+    points: *const f64,
+    n_points: usize,
+    r#box: *const f64,
+    periodic: *const bool,
+    options: *const octocell_options,
+    cutoffs: *const octocell_pair_cutoffs,
+    list: *mut octocell_neighbor_list,
+) -> octocell_status {
     guarded(|| {
-        if list.is_null() {
-            return fail(octocell_status::OCTOCELL_NULL_POINTER, "list is NULL".into());
+        if cutoffs.is_null() {
+            return fail(octocell_status::OCTOCELL_NULL_POINTER, "cutoffs is NULL".into());
         }
         // SAFETY: the pointers follow the contract documented above.
-        let (points, simbox, options) = match unsafe { convert(points, n_points, r#box, periodic, options) } {
-            Ok(v) => v,
-            Err(status) => return status,
-        };
-        // SAFETY: `list` is non-null and points to a list the caller zeroed or passed back
-        // unchanged, used by no other thread during the call; its fields are integers and
-        // raw pointers, valid whatever their bits.
-        let list = unsafe { &mut *list };
-        // A first call creates the state, kept only if the call succeeds.
-        let mut fresh: Option<Box<NeighborSearch>> = None;
-        let search: &mut NeighborSearch = if list.opaque.is_null() {
-            fresh.insert(Box::new(NeighborSearch::new()))
-        } else {
-            // SAFETY: a non-null `opaque` is the state this library boxed on an earlier call.
-            unsafe { &mut *(list.opaque as *mut NeighborSearch) }
-        };
-        match search.compute(&points, &simbox, &options) {
-            Ok(result) => {
-                point_at(list, result);
-                list.cell_bytes = result.cell_bytes();
-                list.search_bytes = result.search_bytes();
-                if let Some(state) = fresh {
-                    list.opaque = Box::into_raw(state) as *mut c_void;
-                }
-                octocell_status::OCTOCELL_OK
-            }
-            Err(error) => {
-                if matches!(error, Error::TooManyPairs { .. } | Error::OutOfMemory { .. }) {
-                    // The library's buffers were being filled: point the caller at them, empty.
-                    point_at(list, search.list());
-                }
-                fail(status_of(&error), error.to_string())
-            }
-        }
+        unsafe { neighbors(points, n_points, r#box, periodic, options, cutoffs, list) }
     })
+}
+
+/// The caller's cutoffs per pair: its arrays borrowed, or copied when they are not aligned.
+enum CutoffArrays<'a> {
+    Radii(Cow<'a, [f64]>),
+    Types(Cow<'a, [u32]>, Cow<'a, [f64]>),
+}
+
+impl CutoffArrays<'_> {
+    fn get(&self) -> PairCutoffs<'_> {
+        match self {
+            CutoffArrays::Radii(radii) => PairCutoffs::Radii(radii),
+            CutoffArrays::Types(types, matrix) => PairCutoffs::Types { types, matrix },
+        }
+    }
+}
+
+/// Reads the caller's cutoffs per pair for `n_points` points.
+///
+/// # Safety
+/// `cutoffs` is NULL, or points to an `octocell_pair_cutoffs` whose arrays are NULL or valid
+/// for the reads its documentation states, unchanged during the call.
+unsafe fn pair_cutoffs<'a>(
+    cutoffs: *const octocell_pair_cutoffs,
+    n_points: usize,
+) -> Result<Option<CutoffArrays<'a>>, octocell_status> {
+    use octocell_status::*;
+    if cutoffs.is_null() {
+        return Ok(None);
+    }
+    // SAFETY: `cutoffs` is non-null and points to the caller's struct of raw pointers and an
+    // integer, valid whatever their bits.
+    let c = unsafe { cutoffs.read_unaligned() };
+    let arrays = match (c.radii.is_null(), c.types.is_null()) {
+        (false, true) => {
+            if !c.matrix.is_null() {
+                return Err(fail(OCTOCELL_INVALID_CUTOFFS, "cutoffs: radii and a matrix are both given".into()));
+            }
+            // SAFETY: `radii` holds one double per point (the caller's contract).
+            CutoffArrays::Radii(unsafe { array(c.radii, n_points) })
+        }
+        (true, false) => {
+            if c.matrix.is_null() {
+                return Err(fail(OCTOCELL_NULL_POINTER, "cutoffs: types are given but matrix is NULL".into()));
+            }
+            let Some(entries) = c.n_types.checked_mul(c.n_types).filter(|&e| e <= isize::MAX as usize / 8) else {
+                return Err(fail(OCTOCELL_INVALID_CUTOFFS, format!("cutoffs: n_types {} is too large", c.n_types)));
+            };
+            // SAFETY: `types` holds one type per point and `matrix` n_types^2 doubles (the
+            // caller's contract).
+            CutoffArrays::Types(unsafe { array(c.types, n_points) }, unsafe { array(c.matrix, entries) })
+        }
+        (false, false) => return Err(fail(OCTOCELL_INVALID_CUTOFFS, "cutoffs: give radii or types, not both".into())),
+        (true, true) => return Err(fail(OCTOCELL_INVALID_CUTOFFS, "cutoffs: neither radii nor types is given".into())),
+    };
+    Ok(Some(arrays))
+}
+
+/// The `len` values at `data`: borrowed, or copied when `data` is not aligned for `T`.
+///
+/// # Safety
+/// `data` is non-null and points to `len` values of `T` that live through `'a` unchanged;
+/// every bit pattern is a valid `T`.
+unsafe fn array<'a, T: Copy>(data: *const T, len: usize) -> Cow<'a, [T]> {
+    if len == 0 {
+        Cow::Borrowed(&[])
+    } else if data.align_offset(std::mem::align_of::<T>()) != 0 {
+        // SAFETY: the function's contract, read without alignment; k < len.
+        Cow::Owned((0..len).map(|k| unsafe { data.add(k).read_unaligned() }).collect())
+    } else {
+        // SAFETY: the function's contract, and `data` is aligned.
+        Cow::Borrowed(unsafe { std::slice::from_raw_parts(data, len) })
+    }
+}
+
+/// The body of `octocell_neighbors` and `octocell_neighbors_with_cutoffs` (`cutoffs` NULL for
+/// one cutoff), inside the caller's panic boundary.
+///
+/// # Safety
+/// The pointers follow the contract of `octocell_neighbors_with_cutoffs`.
+unsafe fn neighbors(
+    points: *const f64,
+    n_points: usize,
+    r#box: *const f64,
+    periodic: *const bool,
+    options: *const octocell_options,
+    cutoffs: *const octocell_pair_cutoffs,
+    list: *mut octocell_neighbor_list,
+) -> octocell_status {
+    if list.is_null() {
+        return fail(octocell_status::OCTOCELL_NULL_POINTER, "list is NULL".into());
+    }
+    // SAFETY: the pointers follow the contract documented above.
+    let (points, simbox, options) = match unsafe { convert(points, n_points, r#box, periodic, options) } {
+        Ok(v) => v,
+        Err(status) => return status,
+    };
+    // SAFETY: `cutoffs` follows its documented contract.
+    let cutoffs = match unsafe { pair_cutoffs(cutoffs, n_points) } {
+        Ok(c) => c,
+        Err(status) => return status,
+    };
+    // SAFETY: `list` is non-null and points to a list the caller zeroed or passed back
+    // unchanged, used by no other thread during the call; its fields are integers and raw
+    // pointers, valid whatever their bits.
+    let list = unsafe { &mut *list };
+    // A first call creates the state, kept only if the call succeeds.
+    let mut fresh: Option<Box<NeighborSearch>> = None;
+    let search: &mut NeighborSearch = if list.opaque.is_null() {
+        fresh.insert(Box::new(NeighborSearch::new()))
+    } else {
+        // SAFETY: a non-null `opaque` is the state this library boxed on an earlier call.
+        unsafe { &mut *(list.opaque as *mut NeighborSearch) }
+    };
+    let computed = match &cutoffs {
+        None => search.compute(&points, &simbox, &options),
+        Some(cutoffs) => search.compute_with_cutoffs(&points, &simbox, &options, cutoffs.get()),
+    };
+    match computed {
+        Ok(result) => {
+            point_at(list, result);
+            list.cell_bytes = result.cell_bytes();
+            list.search_bytes = result.search_bytes();
+            if let Some(state) = fresh {
+                list.opaque = Box::into_raw(state) as *mut c_void;
+            }
+            octocell_status::OCTOCELL_OK
+        }
+        Err(error) => {
+            if matches!(error, Error::TooManyPairs { .. } | Error::OutOfMemory { .. }) {
+                // The library's buffers were being filled: point the caller at them, empty.
+                point_at(list, search.list());
+            }
+            fail(status_of(&error), error.to_string())
+        }
+    }
 }
 
 /// Points the caller's list at the arrays of `result`.
@@ -666,31 +821,83 @@ pub unsafe extern "C" fn octocell_visit_pairs(
     callback: octocell_pair_callback,
     user_data: *mut c_void,
 ) -> octocell_status {
+    // SAFETY: the pointers follow the contract of `octocell_neighbors`.
+    guarded(|| unsafe { visit_pairs(points, n_points, r#box, periodic, options, ptr::null(), callback, user_data) })
+}
+
+/// As `octocell_visit_pairs`, with a cutoff per pair from `cutoffs`, as
+/// `octocell_neighbors_with_cutoffs` takes them (`options->cutoff` is not read). Returns
+/// OCTOCELL_OK or a failure status of `octocell_neighbors_with_cutoffs`, in which case the
+/// callback was never called.
+#[no_mangle]
+pub unsafe extern "C" fn octocell_visit_pairs_with_cutoffs(
+    points: *const f64,
+    n_points: usize,
+    r#box: *const f64,
+    periodic: *const bool,
+    options: *const octocell_options,
+    cutoffs: *const octocell_pair_cutoffs,
+    callback: octocell_pair_callback,
+    user_data: *mut c_void,
+) -> octocell_status {
     guarded(|| {
-        let Some(callback) = callback else {
-            return fail(octocell_status::OCTOCELL_NULL_POINTER, "callback is NULL".into());
-        };
-        // SAFETY: the pointers follow the contract of `octocell_neighbors`.
-        let (points, simbox, options) = match unsafe { convert(points, n_points, r#box, periodic, options) } {
-            Ok(v) => v,
-            Err(status) => return status,
-        };
-        let options = options.skin(0.0);
-        let result = NeighborSearch::new().for_each_pair(&points, &simbox, &options, |p| {
-            // SAFETY: the caller's callback, called as its type documents; `shift` and
-            // `vector` point to 3 values each that live through the call.
-            let stop = unsafe { callback(user_data, p.i, p.j, p.shift.as_ptr(), p.vector.as_ptr(), p.distance2) };
-            if stop == 0 {
-                std::ops::ControlFlow::Continue(())
-            } else {
-                std::ops::ControlFlow::Break(())
-            }
-        });
-        match result {
-            Ok(_) => octocell_status::OCTOCELL_OK,
-            Err(error) => fail(status_of(&error), error.to_string()),
+        if cutoffs.is_null() {
+            return fail(octocell_status::OCTOCELL_NULL_POINTER, "cutoffs is NULL".into());
         }
+        // SAFETY: the pointers follow the contract of `octocell_neighbors_with_cutoffs`.
+        unsafe { visit_pairs(points, n_points, r#box, periodic, options, cutoffs, callback, user_data) }
     })
+}
+
+/// The body of `octocell_visit_pairs` and `octocell_visit_pairs_with_cutoffs` (`cutoffs` NULL
+/// for one cutoff), inside the caller's panic boundary.
+///
+/// # Safety
+/// The pointers follow the contract of `octocell_visit_pairs_with_cutoffs`.
+#[allow(clippy::too_many_arguments)] // the C arguments, passed on
+unsafe fn visit_pairs(
+    points: *const f64,
+    n_points: usize,
+    r#box: *const f64,
+    periodic: *const bool,
+    options: *const octocell_options,
+    cutoffs: *const octocell_pair_cutoffs,
+    callback: octocell_pair_callback,
+    user_data: *mut c_void,
+) -> octocell_status {
+    let Some(callback) = callback else {
+        return fail(octocell_status::OCTOCELL_NULL_POINTER, "callback is NULL".into());
+    };
+    // SAFETY: the pointers follow the contract of `octocell_neighbors`.
+    let (points, simbox, options) = match unsafe { convert(points, n_points, r#box, periodic, options) } {
+        Ok(v) => v,
+        Err(status) => return status,
+    };
+    // SAFETY: `cutoffs` follows its documented contract.
+    let cutoffs = match unsafe { pair_cutoffs(cutoffs, n_points) } {
+        Ok(c) => c,
+        Err(status) => return status,
+    };
+    let options = options.skin(0.0);
+    let visit = |p: octocell_core::Pair| {
+        // SAFETY: the caller's callback, called as its type documents; `shift` and `vector`
+        // point to 3 values each that live through the call.
+        let stop = unsafe { callback(user_data, p.i, p.j, p.shift.as_ptr(), p.vector.as_ptr(), p.distance2) };
+        if stop == 0 {
+            std::ops::ControlFlow::Continue(())
+        } else {
+            std::ops::ControlFlow::Break(())
+        }
+    };
+    let mut search = NeighborSearch::new();
+    let result = match &cutoffs {
+        None => search.for_each_pair(&points, &simbox, &options, visit),
+        Some(cutoffs) => search.for_each_pair_with_cutoffs(&points, &simbox, &options, cutoffs.get(), visit),
+    };
+    match result {
+        Ok(_) => octocell_status::OCTOCELL_OK,
+        Err(error) => fail(status_of(&error), error.to_string()),
+    }
 }
 
 /// Releases the library state of `list` and zeroes it. NULL-safe and idempotent: freeing a
@@ -722,7 +929,7 @@ pub extern "C" fn octocell_last_error() -> *const c_char {
 }
 
 /// Status names, indexed by status value.
-const STATUS_NAMES: [&CStr; 18] = [
+const STATUS_NAMES: [&CStr; 19] = [
     c"OCTOCELL_OK",
     c"OCTOCELL_NULL_POINTER",
     c"OCTOCELL_INVALID_CUTOFF",
@@ -741,6 +948,7 @@ const STATUS_NAMES: [&CStr; 18] = [
     c"OCTOCELL_TOO_MANY_PAIRS",
     c"OCTOCELL_OUT_OF_MEMORY",
     c"OCTOCELL_BOX_OVERFLOW",
+    c"OCTOCELL_INVALID_CUTOFFS",
 ];
 
 /// The name of a status ("OCTOCELL_OK", ...), a static string; "unknown status" for any value
@@ -784,6 +992,7 @@ mod tests {
             OCTOCELL_TOO_MANY_PAIRS,
             OCTOCELL_OUT_OF_MEMORY,
             OCTOCELL_BOX_OVERFLOW,
+            OCTOCELL_INVALID_CUTOFFS,
         ];
         assert_eq!(all.len(), STATUS_NAMES.len());
         for status in all {
@@ -791,7 +1000,7 @@ mod tests {
             let name = unsafe { CStr::from_ptr(octocell_status_name(status as u32)) };
             assert_eq!(name.to_str().unwrap(), format!("{status:?}"));
         }
-        for bad in [18, 99, u32::MAX] {
+        for bad in [19, 99, u32::MAX] {
             // SAFETY: as above.
             assert_eq!(unsafe { CStr::from_ptr(octocell_status_name(bad)) }, c"unknown status");
         }

@@ -26,7 +26,7 @@ cc -std=c99 "${warn[@]}" -fsyntax-only -x c include/octocell.h
 c++ -std=c++11 "${warn[@]}" tests/c/header.cpp -L"$lib" -l:liboctocell.a -lpthread -ldl -lm -o "$out/header_cpp"
 "$out/header_cpp"
 
-for prog in tests/c/test_capi.c tests/c/test_adversarial.c examples/c/quickstart.c; do
+for prog in tests/c/test_capi.c tests/c/test_adversarial.c tests/c/test_cutoffs.c examples/c/quickstart.c; do
     name=$(basename "$prog" .c)
     # AddressSanitizer with LeakSanitizer, and UBSan, on the static library.
     cc -std=c99 "${warn[@]}" "${sanitize[@]}" "$prog" "$lib/liboctocell.a" -lpthread -ldl -lm -o "$out/${name}_asan"
