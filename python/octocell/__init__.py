@@ -34,6 +34,7 @@ from ._ffi import (
     TRAVERSALS,
     LibraryList,
     OctocellError,
+    PairCutoffs,
     OctocellInternalError,
     default_options,
     lib as _lib,
@@ -137,7 +138,7 @@ class NeighborList:
 
     def __init__(
         self,
-        cutoff: float,
+        cutoff: Optional[float] = None,
         full_list: bool = False,
         sorted: bool = False,
         *,
@@ -160,12 +161,15 @@ class NeighborList:
         OctocellError before allocating past it (None: no bound; running out of memory
         raises MemoryError).
 
+        `cutoff` may be None when every compute gives `radii` or `types` with
+        `type_cutoffs` (cutoffs per pair; see `compute`).
+
         One object may be shared between threads: its computes take turns (a lock)."""
         if algorithm not in ALGORITHMS:
             raise OctocellError(f"algorithm must be one of {list(ALGORITHMS)}, got {algorithm!r}")
         if traversal not in TRAVERSALS:
             raise OctocellError(f"traversal must be one of {list(TRAVERSALS)}, got {traversal!r}")
-        self.cutoff = _real(cutoff, "cutoff")  # its value is checked by the library
+        self.cutoff = None if cutoff is None else _real(cutoff, "cutoff")  # its value is checked by the library
         self.full_list = bool(full_list)
         self.sorted = bool(sorted)
         self.inclusive = bool(inclusive)
@@ -195,6 +199,10 @@ class NeighborList:
         quantities: str = "ij",
         copy: bool = True,
         ghosts: int = 0,
+        *,
+        radii: Optional[ArrayLike] = None,
+        types: Optional[ArrayLike] = None,
+        type_cutoffs: Optional[ArrayLike] = None,
     ) -> Tuple[np.ndarray, ...]:
         """Pairs of `points` (N x 3, or ASE Atoms, whose cell and pbc are then used) in `box`
         (3 x 3 rows; ignored on open axes) periodic along `periodic` (a bool or 3 bools).
@@ -206,12 +214,19 @@ class NeighborList:
         domain-decomposed code (periodic must be all False): no ghost-ghost pair, owned-ghost
         pairs as (owned, ghost), all of them, or with `newton` only those whose ghost lies
         above the owned point in (z, y, x) order. Raises OctocellError with the library's
-        message on bad input, MemoryError when the list cannot be allocated."""
+        message on bad input, MemoryError when the list cannot be allocated.
+
+        Cutoffs per pair, instead of the constructor's cutoff: `radii`, one per point (a pair
+        counts when d < r_i + r_j, d <= r_i + r_j with `inclusive`), or `types`, one integer
+        per point from 0, with `type_cutoffs`, a symmetric n_types x n_types matrix (a pair
+        counts when d < type_cutoffs[types[i], types[j]]). A pair cutoff of 0 keeps no pair.
+        With a skin the candidates hold the pairs within c_ij + skin."""
         for q in quantities:
             if q not in _QUANTITIES:
                 raise OctocellError(f"unknown quantity {q!r}: choose from 'i', 'j', 'P', 'S', 'd', 'D'")
         layout = LAYOUT_SORTED_PAIRS if self.sorted else LAYOUT_PAIRS
-        return self._run(points, box, periodic, quantities, copy, ghosts, layout)
+        cutoffs = (radii, types, type_cutoffs)
+        return self._run(points, box, periodic, quantities, copy, ghosts, layout, cutoffs)
 
     def compute_per_atom(
         self,
@@ -221,6 +236,10 @@ class NeighborList:
         quantities: str = "j",
         copy: bool = True,
         ghosts: int = 0,
+        *,
+        radii: Optional[ArrayLike] = None,
+        types: Optional[ArrayLike] = None,
+        type_cutoffs: Optional[ArrayLike] = None,
     ) -> Tuple[np.ndarray, ...]:
         """The list per atom, LAMMPS's `numneigh` / `firstneigh` shape: returns `offsets`
         (N + 1 values; the neighbours of point i are rows offsets[i]:offsets[i + 1]) followed
@@ -229,12 +248,16 @@ class NeighborList:
         for q in quantities:
             if q not in "jSdD":
                 raise OctocellError(f"unknown per-atom quantity {q!r}: choose from 'j', 'S', 'd', 'D'")
-        return self._run(points, box, periodic, "o" + quantities, copy, ghosts, LAYOUT_PER_ATOM)
+        cutoffs = (radii, types, type_cutoffs)
+        return self._run(points, box, periodic, "o" + quantities, copy, ghosts, LAYOUT_PER_ATOM, cutoffs)
 
-    def _run(self, points, box, periodic, quantities, copy, ghosts, layout):
+    def _run(self, points, box, periodic, quantities, copy, ghosts, layout, cutoffs):
         """The search; `quantities` checked by the caller, "o" being the per-atom offsets."""
         positions, cell, pbc = _system(points, box, periodic)
-        options = default_options(self.cutoff)
+        per_pair = _pair_cutoffs(*cutoffs, len(positions))
+        if per_pair is None and self.cutoff is None:
+            raise OctocellError("cutoff is required unless radii or types with type_cutoffs are given")
+        options = default_options(float("nan") if self.cutoff is None else self.cutoff)
         options.full = self.full_list
         options.inclusive = self.inclusive
         options.algorithm = ALGORITHMS[self.algorithm]
@@ -255,14 +278,11 @@ class NeighborList:
                 self._list = LibraryList()
             self._lent = False
             owner = self._list
-            status = _lib.octocell_neighbors(
-                positions.ctypes.data,
-                len(positions),
-                cell.ctypes.data,
-                pbc_c,
-                ctypes.byref(options),
-                ctypes.byref(owner.c),
-            )
+            system = (positions.ctypes.data, len(positions), cell.ctypes.data, pbc_c, ctypes.byref(options))
+            if per_pair is None:
+                status = _lib.octocell_neighbors(*system, ctypes.byref(owner.c))
+            else:
+                status = _lib.octocell_neighbors_with_cutoffs(*system, ctypes.byref(per_pair[0]), ctypes.byref(owner.c))
             if status != 0:
                 raise_status(status)
             lst = owner.c
@@ -302,6 +322,33 @@ class NeighborList:
             return tuple(out)
 
 
+def _pair_cutoffs(radii, types, type_cutoffs, n_points):
+    """The C struct of cutoffs per pair and the arrays it points into (kept alive with it), or
+    None for the single cutoff. The library checks the values (signs, NaN, types in range,
+    symmetry) and the lengths of the per-point arrays."""
+    if radii is None and types is None and type_cutoffs is None:
+        return None
+    if radii is not None:
+        if types is not None or type_cutoffs is not None:
+            raise OctocellError("give radii, or types with type_cutoffs, not both")
+        r = np.require(radii, dtype=np.float64, requirements=["C", "A"])
+        if r.shape != (n_points,):
+            raise OctocellError(f"radii must be one value per point ({n_points}), got shape {r.shape}")
+        return PairCutoffs(r.ctypes.data, None, None, 0), r
+    if types is None or type_cutoffs is None:
+        raise OctocellError("types and type_cutoffs go together")
+    t = np.asarray(types)
+    if t.shape != (n_points,) or not (np.issubdtype(t.dtype, np.integer) or t.size == 0):
+        raise OctocellError(f"types must be one integer per point ({n_points}), got {t.dtype} of shape {t.shape}")
+    if t.size and (t.min() < 0 or t.max() >= 2**32):
+        raise OctocellError(f"types must be between 0 and the number of types - 1, got {int(t.min())} to {int(t.max())}")
+    t = np.require(t, dtype=np.uint32, requirements=["C", "A"])
+    m = np.require(type_cutoffs, dtype=np.float64, requirements=["C", "A"])
+    if m.ndim != 2 or m.shape[0] != m.shape[1] or m.shape[0] == 0:
+        raise OctocellError(f"type_cutoffs must be an n_types x n_types matrix, got shape {m.shape}")
+    return PairCutoffs(None, t.ctypes.data, m.ctypes.data, m.shape[0]), t, m
+
+
 def _unreferenced(owner: LibraryList) -> bool:
     """Whether nothing but the NeighborList holds `owner` (no array views its memory). Where the
     interpreter cannot tell (no reference counts), it is assumed held."""
@@ -310,32 +357,94 @@ def _unreferenced(owner: LibraryList) -> bool:
     return count is not None and count(owner) <= 3
 
 
-def _self_rows(result: dict, n_points: int, in_order: bool) -> dict:
-    """ASE's `self_interaction=True`: adds (i, i, S = 0) with d = 0 and D = 0 for every point,
-    at its place in (i, j, S) order when `in_order`, else at the end."""
-    own = np.arange(n_points, dtype=np.intp)
-    extra = {"i": own, "j": own, "S": np.zeros((n_points, 3), dtype=np.intp), "d": np.zeros(n_points),
-             "D": np.zeros((n_points, 3))}
+def _self_rows(result: dict, n_points: int, in_order: bool, own: np.ndarray) -> dict:
+    """ASE's `self_interaction=True`: adds (i, i, S = 0) with d = 0 and D = 0 for each point of
+    `own` (those whose own pair cutoff is above 0, as ASE keeps them), at its place in
+    (i, j, S) order when `in_order`, else at the end."""
+    m = len(own)
+    extra = {"i": own, "j": own, "S": np.zeros((m, 3), dtype=np.intp), "d": np.zeros(m), "D": np.zeros((m, 3))}
     if not in_order:
         return {q: np.concatenate([v, extra[q]]) for q, v in result.items()}
     i, j, S = result["i"], result["j"], result["S"]
     negative = (S[:, 0] < 0) | ((S[:, 0] == 0) & ((S[:, 1] < 0) | ((S[:, 1] == 0) & (S[:, 2] < 0))))
     before = (j < i) | ((j == i) & negative)
     starts = np.concatenate([[0], np.cumsum(np.bincount(i, minlength=n_points))[:-1]])
-    where = starts + np.bincount(i[before], minlength=n_points)
+    where = (starts + np.bincount(i[before], minlength=n_points))[own]
     return {q: np.insert(v, where, extra[q], axis=0) for q, v in result.items()}
+
+
+def _own_cutoff_positive(cutoffs: dict, n_points: int) -> np.ndarray:
+    """The points whose pair with themselves has a cutoff above 0: those ASE's
+    `self_interaction` lists."""
+    if "radii" in cutoffs:
+        keep = np.asarray(cutoffs["radii"], dtype=np.float64) > 0
+    elif "types" in cutoffs:
+        keep = np.diagonal(cutoffs["type_cutoffs"])[cutoffs["types"]] > 0
+    else:
+        keep = np.ones(n_points, dtype=bool)
+    return np.flatnonzero(keep).astype(np.intp)
+
+
+def _element_number(key: Any) -> int:
+    """An element given as an atomic number or a symbol (symbols need ASE's table)."""
+    if isinstance(key, numbers.Integral) and not isinstance(key, bool):
+        return int(key)
+    if isinstance(key, str):
+        try:
+            from ase.data import atomic_numbers
+        except ImportError:  # pragma: no cover - ASE users have ASE
+            raise OctocellError(f"element symbol {key!r} needs ASE installed; give atomic numbers instead") from None
+        if key not in atomic_numbers:
+            raise OctocellError(f"unknown element symbol {key!r}")
+        return atomic_numbers[key]
+    raise OctocellError(f"an element is an atomic number or a symbol, got {key!r}")
+
+
+def _cutoff_arguments(cutoff: Any, atom_numbers: Optional[np.ndarray], n_points: int) -> dict:
+    """ASE's cutoff forms as `NeighborList` arguments: a float (one cutoff), a list or array
+    of radii per atom, a dict of element pairs (types and a matrix), or a dict of radii per
+    element (beyond ASE)."""
+    if not isinstance(cutoff, dict):
+        if np.ndim(cutoff) == 0:
+            return {"cutoff": _real(cutoff, "cutoff")}
+        return {"radii": np.asarray(cutoff, dtype=np.float64)}
+    if atom_numbers is None:
+        raise OctocellError("cutoffs per element need the atoms' elements: give Atoms, or numbers=")
+    if not cutoff:
+        raise OctocellError("the cutoff dict is empty")
+    pairs = [isinstance(k, tuple) for k in cutoff]
+    if all(pairs):
+        # ASE's rule: a pair of elements not in the dict never interacts; a later key wins.
+        present = {int(z): t for t, z in enumerate(np.unique(atom_numbers))}
+        matrix = np.zeros((max(len(present), 1),) * 2)
+        for key, value in cutoff.items():
+            if len(key) != 2:
+                raise OctocellError(f"a key of element pairs has two elements, got {key!r}")
+            a, b = (present.get(_element_number(e)) for e in key)
+            if a is not None and b is not None:
+                matrix[a, b] = matrix[b, a] = _real(value, f"cutoff of {key!r}")
+        types = np.array([present[int(z)] for z in atom_numbers], dtype=np.intp)
+        return {"types": types, "type_cutoffs": matrix}
+    if any(pairs):
+        raise OctocellError("a cutoff dict has element pairs or elements as keys, not both")
+    radius = {_element_number(k): _real(v, f"radius of {k!r}") for k, v in cutoff.items()}
+    missing = sorted({int(z) for z in atom_numbers} - set(radius))
+    if missing:
+        raise OctocellError(f"no radius for the atomic numbers {missing} in the cutoff dict")
+    return {"radii": np.array([radius[int(z)] for z in atom_numbers], dtype=np.float64)}
 
 
 def neighbor_list(
     quantities: str,
     a: Any = None,
-    cutoff: Optional[float] = None,
+    cutoff: Any = None,
     self_interaction: bool = False,
     max_nbins: float = 1e6,
     *,
     positions: Optional[ArrayLike] = None,
     cell: Optional[ArrayLike] = None,
     pbc: Pbc = None,
+    numbers: Optional[ArrayLike] = None,
     full: bool = True,
     inclusive: bool = False,
     algorithm: str = "auto",
@@ -347,20 +456,24 @@ def neighbor_list(
     """ASE's `neighbor_list(quantities, a, cutoff, self_interaction=False, max_nbins=1e6)`
     with octocell underneath.
 
-    Takes ASE Atoms `a`, or `positions` / `cell` (rows) / `pbc`. Quantities: i, j, d, D, S as
-    in ASE (D = positions[j] - positions[i] + S . cell). A full list sorted by i, then j, then
-    S (ASE sorts by i only; within an i its order is its bins'), sorted by the library;
-    `full=False` gives each pair once, `sort=False` the search's order. `self_interaction`
-    adds each atom as its own neighbour (i, i, S = 0, d = 0), as ASE does. `max_nbins` is
-    accepted for ASE's signature and ignored: octocell's memory follows the points, so there
-    is no bin count to cap. A single quantity returns one array. One cutoff for all pairs:
-    per-atom radii and per-element cutoffs are refused with an OctocellError."""
+    Takes ASE Atoms `a`, or `positions` / `cell` (rows) / `pbc` (and `numbers`, the atomic
+    numbers, for cutoffs per element). Quantities: i, j, d, D, S as in ASE (D = positions[j] -
+    positions[i] + S . cell). `cutoff` takes every form ASE's does:
+    - a float, for every pair;
+    - a list or array of radii, one per atom (ASE's `natural_cutoffs`): a pair counts when
+      d < r_i + r_j;
+    - a dict of element pairs, `{("H", "O"): 1.1, (6, 6): 1.85}`: a pair of elements not in
+      it never counts;
+    and, beyond ASE, a dict of radii per element, `{"H": 0.31, "O": 0.66}`.
+
+    A full list sorted by i, then j, then S (ASE sorts by i only; within an i its order is its
+    bins'), sorted by the library; `full=False` gives each pair once, `sort=False` the
+    search's order. `self_interaction` adds each atom as its own neighbour (i, i, S = 0,
+    d = 0), as ASE does. `max_nbins` is accepted for ASE's signature and ignored: octocell's
+    memory follows the points, so there is no bin count to cap. A single quantity returns one
+    array."""
     if cutoff is None:
         raise OctocellError("cutoff is required")
-    if isinstance(cutoff, dict) or np.ndim(cutoff) != 0:
-        raise OctocellError(
-            "octocell takes one cutoff for all pairs; per-atom radii and per-element cutoffs are not supported yet"
-        )
     if _is_atoms(a) and (positions is not None or cell is not None or pbc is not None):
         raise OctocellError("give either Atoms or positions with a cell and pbc, not both")
     if a is not None and not _is_atoms(a):
@@ -371,14 +484,23 @@ def neighbor_list(
     for q in quantities:
         if q not in "ijdDS":
             raise OctocellError(f"unknown quantity {q!r}: choose from 'i', 'j', 'd', 'D', 'S'")
+    if _is_atoms(a):
+        if numbers is not None:
+            raise OctocellError("give either Atoms or numbers, not both")
+        numbers = a.get_atomic_numbers()
     positions, cell, pbc = _system(a, None, None) if a is not None else _system(positions, cell, pbc)
+    if numbers is not None:
+        numbers = np.asarray(numbers)
+        if numbers.shape != (len(positions),):
+            raise OctocellError(f"numbers must be one atomic number per atom ({len(positions)}), got shape {numbers.shape}")
+    cutoffs = _cutoff_arguments(cutoff, numbers, len(positions))
     wanted = quantities
     if self_interaction:
         wanted += "".join(q for q in "ijS" if q not in wanted)
-    nl = NeighborList(cutoff, full_list=full, sorted=sort, inclusive=inclusive, algorithm=algorithm,
-                      n_threads=n_threads, traversal=traversal, max_pairs=max_pairs)
-    result = dict(zip(wanted, nl.compute(positions, cell, pbc, wanted)))
+    nl = NeighborList(cutoffs.pop("cutoff", None), full_list=full, sorted=sort, inclusive=inclusive,
+                      algorithm=algorithm, n_threads=n_threads, traversal=traversal, max_pairs=max_pairs)
+    result = dict(zip(wanted, nl.compute(positions, cell, pbc, wanted, **cutoffs)))
     if self_interaction:
-        result = _self_rows(result, len(positions), sort)
+        result = _self_rows(result, len(positions), sort, _own_cutoff_positive(cutoffs, len(positions)))
     out = tuple(result[q] for q in quantities)
     return out[0] if len(out) == 1 else out

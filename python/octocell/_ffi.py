@@ -58,6 +58,17 @@ class List(ctypes.Structure):
     ]
 
 
+class PairCutoffs(ctypes.Structure):
+    """`octocell_pair_cutoffs`."""
+
+    _fields_ = [
+        ("radii", ctypes.c_void_p),
+        ("types", ctypes.c_void_p),
+        ("matrix", ctypes.c_void_p),
+        ("n_types", ctypes.c_size_t),
+    ]
+
+
 # The C enumerations, by the names the Python API uses.
 ALGORITHMS = {"auto": 0, "octree": 1, "grid": 2, "brute_force": 3}
 TRAVERSALS = {"leaf_pairs": 0, "per_particle": 1}
@@ -102,6 +113,16 @@ lib.octocell_neighbors.argtypes = [
     ctypes.POINTER(List),
 ]
 lib.octocell_neighbors.restype = ctypes.c_int
+lib.octocell_neighbors_with_cutoffs.argtypes = [
+    ctypes.c_void_p,
+    ctypes.c_size_t,
+    ctypes.c_void_p,
+    ctypes.c_void_p,
+    ctypes.POINTER(Options),
+    ctypes.POINTER(PairCutoffs),
+    ctypes.POINTER(List),
+]
+lib.octocell_neighbors_with_cutoffs.restype = ctypes.c_int
 lib.octocell_neighbor_list_free.argtypes = [ctypes.POINTER(List)]
 lib.octocell_neighbor_list_free.restype = None
 lib.octocell_rebuild_count.argtypes = [ctypes.POINTER(List)]

@@ -104,10 +104,8 @@ def test_errors_are_octocell_errors():
         octocell.NeighborList(-1.0).compute(x)
     with pytest.raises(octocell.OctocellError, match="unknown quantity"):
         octocell.NeighborList(1.0).compute(x, quantities="ijx")
-    with pytest.raises(octocell.OctocellError, match="one cutoff for all pairs"):
-        octocell.neighbor_list("ij", molecule("H2O"), {("H", "O"): 1.1})
-    with pytest.raises(octocell.OctocellError, match="one cutoff for all pairs"):
-        octocell.neighbor_list("ij", molecule("H2O"), [1.0, 0.5, 0.5])
+    with pytest.raises(octocell.OctocellError, match="radius of point 1 must be finite"):
+        octocell.neighbor_list("ij", molecule("H2O"), [1.0, -0.5, 0.5])
     assert issubclass(octocell.OctocellError, ValueError)
     assert issubclass(octocell.OctocellInternalError, RuntimeError)
     assert not issubclass(octocell.OctocellInternalError, ValueError)

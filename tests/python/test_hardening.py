@@ -49,10 +49,18 @@ def test_bad_ghost_counts_are_refused(ghosts):
         octocell.NeighborList(1.0).compute(x, None, False, ghosts=ghosts)
 
 
-@pytest.mark.parametrize("cutoff", ["2.5", None, [1.0]])
+@pytest.mark.parametrize("cutoff", ["2.5", [1.0]])
 def test_a_cutoff_that_is_no_number_is_refused(cutoff):
     with pytest.raises(ValueError, match="cutoff"):
         octocell.NeighborList(cutoff)
+
+
+def test_no_cutoff_is_refused_unless_every_compute_gives_cutoffs_per_pair():
+    x, _ = system()
+    nl = octocell.NeighborList(None)
+    with pytest.raises(ValueError, match="cutoff is required unless radii"):
+        nl.compute(x, None, False)
+    assert len(nl.compute(x, None, False, "i", radii=np.full(len(x), 0.5))[0]) > 0
 
 
 def test_unaligned_and_strided_positions_are_read_right():
