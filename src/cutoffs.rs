@@ -129,6 +129,23 @@ impl<'a> CutoffRule<'a> {
         }
     }
 
+    /// A reach radius per point: rho_i + rho_j covers c_ij + `plus` for every pair (with a
+    /// margin of 1e-12 for rounding), so that a distance test at (rho_i + rho_j)^2 keeps every
+    /// pair the exact test keeps. Radii are their own; types get radii of their own from the
+    /// matrix (`type_radii`).
+    pub fn reach_radii(&self, out: &mut Vec<f64>) {
+        const MARGIN: f64 = 1.0 + 1e-12;
+        let half = self.plus / 2.0;
+        out.clear();
+        match self.kind {
+            Kind::Radii(radii) => out.extend(radii.iter().map(|&r| (r + half) * MARGIN)),
+            Kind::Types { types, matrix, n_types } => {
+                let rho = type_radii(types, matrix, n_types);
+                out.extend(types.iter().map(|&t| (rho[t as usize] + half) * MARGIN));
+            }
+        }
+    }
+
     /// Whether these are the cutoffs `other` was made from (the same values, not only the
     /// same arrays): a Verlet build is reused only for the cutoffs it was built with.
     pub fn same_cutoffs(&self, other: &CutoffValues) -> bool {
@@ -165,6 +182,30 @@ impl CutoffValues {
             CutoffValues::Types { types, matrix } => vec_bytes(types) + vec_bytes(matrix),
         }
     }
+}
+
+/// Radii per type with c_ab <= rho_a + rho_b for every pair of types present: half the
+/// diagonal, then for each pair still short, the larger radius grows by what is missing, so
+/// that small types stay small (an additive matrix, c_ab = r_a + r_b, gives back r). Raising a
+/// radius never breaks a pair already covered, so one pass suffices.
+fn type_radii(types: &[u32], matrix: &[f64], n_types: usize) -> Vec<f64> {
+    let mut present = vec![false; n_types];
+    types.iter().for_each(|&t| present[t as usize] = true);
+    let mut rho: Vec<f64> = (0..n_types).map(|t| matrix[t * n_types + t] / 2.0).collect();
+    for a in (0..n_types).filter(|&t| present[t]) {
+        for b in (a + 1..n_types).filter(|&t| present[t]) {
+            let missing = matrix[a * n_types + b] - (rho[a] + rho[b]);
+            if missing > 0.0 {
+                let larger = if rho[a] >= rho[b] { a } else { b };
+                rho[larger] += missing;
+                // Rounding in the sum: grow until it covers.
+                while rho[a] + rho[b] < matrix[a * n_types + b] {
+                    rho[larger] = rho[larger].next_up();
+                }
+            }
+        }
+    }
+    rho
 }
 
 fn check_length(points: usize, given: usize) -> Result<(), Error> {
@@ -237,5 +278,24 @@ mod tests {
         assert_eq!(types(&[0], &[]), Error::CutoffMatrixShape { entries: 0 });
         assert_eq!(types(&[0], &[1.0, 1.0, 2.0, 1.0]), Error::AsymmetricCutoffMatrix { a: 0, b: 1 });
         assert!(matches!(types(&[0], &[f64::NAN]), Error::InvalidPairCutoff { a: 0, b: 0, .. }));
+    }
+
+    #[test]
+    fn reach_radii_cover_every_pair_cutoff() {
+        // Additive: the radii come back. Not additive: 0-1 needs more than half the diagonals.
+        assert_eq!(type_radii(&[0, 1], &[0.2, 1.1, 1.1, 2.0], 2), [0.1, 1.0]);
+        let matrix = [0.2, 3.0, 0.1, 3.0, 2.0, 1.0, 0.1, 1.0, 0.0];
+        let rho = type_radii(&[0, 1, 2], &matrix, 3);
+        for a in 0..3 {
+            for b in 0..3 {
+                assert!(rho[a] + rho[b] >= matrix[a * 3 + b], "{a} {b}: {rho:?}");
+            }
+        }
+        assert_eq!(rho[0], 0.1, "the small type stays small");
+        let mut rule = CutoffRule::new(PairCutoffs::Radii(&[0.5, 1.0]), 2, false).unwrap();
+        rule.set_test(0.2, true);
+        let mut reach = Vec::new();
+        rule.reach_radii(&mut reach);
+        assert!(reach[0] + reach[1] >= 1.7 && reach[0] + reach[1] < 1.7 * (1.0 + 1e-11));
     }
 }

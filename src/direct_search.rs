@@ -4,6 +4,7 @@
 
 use crate::cells::chains::GridChains;
 use crate::cells::grid::{grid_cells, Grid};
+use crate::cells::levels::{LevelLeaves, LevelPlan};
 use crate::cells::morton::MortonSort;
 use crate::cells::octree::{Octree, OctreeLeaves};
 use crate::cells::sorted_points::LeafSet;
@@ -12,7 +13,9 @@ use crate::error::Error;
 use crate::geometry::binning::{validate, Binning};
 use crate::geometry::simulation_box::{Basis, SimulationBox};
 use crate::memory::vec_bytes;
-use crate::options::{Algorithm, Options, Traversal, AUTO_BRUTE_FORCE_WORK, AUTO_GRID_CELLS_PER_POINT};
+use crate::options::{
+    Algorithm, Options, Traversal, AUTO_BRUTE_FORCE_WORK, AUTO_GRID_CELLS_PER_POINT, AUTO_LEVELS_POINTS,
+};
 use crate::output::ghosts::validate_ghosts;
 use crate::output::list::{Destination, NeighborList, PairBuffers, Wanted};
 use crate::output::pair_rule::PairRule;
@@ -34,6 +37,9 @@ pub(crate) enum Form {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Cells {
     Octree,
+    /// The octree with leaves at several levels, for cutoffs per pair (the plan is
+    /// `DirectSearch::plan`).
+    Levels,
     /// The dense grid and its cell count.
     Grid(usize),
 }
@@ -43,7 +49,9 @@ impl Form {
     fn algorithm(self) -> Algorithm {
         match self {
             Form::BruteForce => Algorithm::BruteForce,
-            Form::LeafPairs(Cells::Octree) | Form::PerParticle(Cells::Octree) => Algorithm::Octree,
+            Form::LeafPairs(Cells::Octree | Cells::Levels) | Form::PerParticle(Cells::Octree | Cells::Levels) => {
+                Algorithm::Octree
+            }
             Form::LeafPairs(Cells::Grid(_)) | Form::PerParticle(Cells::Grid(_)) => Algorithm::Grid,
         }
     }
@@ -57,6 +65,11 @@ pub(crate) struct DirectSearch {
     /// occupancy of the leaves that decides whether to merge them.
     morton: MortonSort,
     octree: OctreeLeaves,
+    /// Leaves at several levels: the plan of the last `prepare` that chose them, each point's
+    /// reach radius, and the tree.
+    plan: Option<LevelPlan>,
+    reach: Vec<f64>,
+    levels: LevelLeaves,
     grid: Grid,
     tree_chains: Octree,
     grid_chains: GridChains,
@@ -79,7 +92,7 @@ impl DirectSearch {
         cutoffs: Option<&CutoffRule>,
         list: &mut NeighborList,
     ) -> Result<(), Error> {
-        let form = self.prepare(points, simbox, options)?;
+        let form = self.prepare(points, simbox, options, cutoffs)?;
         // The input is valid: the list is overwritten (and left empty if it cannot be filled).
         self.neighborhoods.iter_mut().for_each(Neighborhood::reset_counts);
         list.buffers.reset(Wanted::of(options));
@@ -120,15 +133,27 @@ impl DirectSearch {
         Ok(())
     }
 
-    /// Validates and bins the input, and resolves AUTO.
-    pub fn prepare(&mut self, points: &[[f64; 3]], simbox: &SimulationBox, options: &Options) -> Result<Form, Error> {
+    /// Validates and bins the input, and resolves AUTO. With `cutoffs` per pair whose reach
+    /// radii differ enough, the octree (and AUTO beyond a handful of points) takes leaves at
+    /// several levels; every other form runs at `options.cutoff`, the largest pair cutoff.
+    pub fn prepare(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+        cutoffs: Option<&CutoffRule>,
+    ) -> Result<Form, Error> {
         validate_ghosts(points.len(), simbox, options)?;
         let threads = thread_count(options, points.len());
+        if let Some(form) = self.prepare_levels(points, simbox, options, cutoffs, threads)? {
+            return Ok(form);
+        }
+        self.plan = None;
         let binning = &mut self.binning;
         let mut binned = Ok(());
         self.parallel.install(threads, || {
             let (cutoff, inclusive, divisions) = (options.cutoff, options.inclusive, options.leaf_divisions);
-            binned = binning.prepare(points, simbox, cutoff, inclusive, divisions, threads > 1);
+            binned = binning.prepare(points, simbox, cutoff, inclusive, divisions, 1, threads > 1);
         });
         binned?;
         let brute_force = match options.algorithm {
@@ -165,6 +190,45 @@ impl DirectSearch {
         })
     }
 
+    /// The leaves at several levels, when they apply: the binning at the finest level's cells,
+    /// periodic leaf counts a multiple of the coarsest cells, the points in Morton order.
+    /// None (and nothing binned) when one level serves.
+    fn prepare_levels(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+        cutoffs: Option<&CutoffRule>,
+        threads: usize,
+    ) -> Result<Option<Form>, Error> {
+        let Some(cutoffs) = cutoffs else { return Ok(None) };
+        let eligible = matches!(options.algorithm, Algorithm::Octree)
+            || options.algorithm == Algorithm::Auto && points.len() > AUTO_LEVELS_POINTS;
+        if !eligible || options.traversal != Traversal::LeafPairs || options.leaf_divisions != 1 {
+            return Ok(None);
+        }
+        // A box the binning will refuse: let it say why.
+        let Ok(basis) = Basis::new(simbox) else { return Ok(None) };
+        cutoffs.reach_radii(&mut self.reach);
+        let Some(plan) = LevelPlan::new(&self.reach, &basis) else { return Ok(None) };
+        let (binning, morton) = (&mut self.binning, &mut self.morton);
+        let mut binned = Ok(());
+        self.parallel.install(threads, || {
+            let tile = 1 << (plan.levels - 1);
+            binned = binning.prepare(points, simbox, plan.leaf_cutoff, options.inclusive, 1, tile, threads > 1);
+            if binned.is_ok() {
+                morton.sort(&binning.coords, binning.dims, threads > 1);
+            }
+        });
+        binned?;
+        if !self.morton.whole_keys() {
+            // A cube deeper than the keys: the one-level octree's path.
+            return Ok(None);
+        }
+        self.plan = Some(plan);
+        Ok(Some(Form::LeafPairs(Cells::Levels)))
+    }
+
     /// Runs the search of `form` (the binning prepared) into `out`, on up to `threads`
     /// threads, keeping the pairs within their `cutoffs` if given. Returns whether the
     /// destination stopped it, and the bytes of its scratch.
@@ -180,6 +244,13 @@ impl DirectSearch {
         let rule = PairRule::of(b.wrapped.len(), options, cutoffs);
         match form {
             Form::BruteForce => (search_all_pairs(b, &mut rule.sink(out)), 0),
+            Form::LeafPairs(Cells::Levels) => {
+                let plan = self.plan.expect("prepare planned the levels");
+                let (levels, morton, reach) = (&mut self.levels, &self.morton, &self.reach);
+                self.parallel.install(threads, || levels.build(b, morton, plan, reach, threads > 1));
+                leaf_pairs(b, &self.levels, rule, threads, &mut self.neighborhoods, &mut self.parallel, out)
+            }
+            Form::PerParticle(Cells::Levels) => unreachable!("levels are planned for leaf pairs only"),
             Form::PerParticle(Cells::Octree) => {
                 self.tree_chains.reset(b.dims);
                 (search_per_particle(b, &mut self.tree_chains, &mut self.next, &mut rule.sink(out)), 0)
@@ -210,7 +281,10 @@ impl DirectSearch {
                 (self.octree.cell_bytes(), self.octree.search_bytes() + self.morton.bytes())
             }
             Form::LeafPairs(Cells::Grid(_)) => (self.grid.cell_bytes(), self.grid.search_bytes() + self.morton.bytes()),
-            Form::PerParticle(Cells::Octree) => {
+            Form::LeafPairs(Cells::Levels) => {
+                (self.levels.cell_bytes(), self.levels.search_bytes() + self.morton.bytes() + vec_bytes(&self.reach))
+            }
+            Form::PerParticle(Cells::Octree | Cells::Levels) => {
                 let cells = self.tree_chains.bytes();
                 (cells, cells + vec_bytes(&self.next))
             }

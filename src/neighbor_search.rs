@@ -279,7 +279,7 @@ impl NeighborSearch {
             self.update_candidates(points, simbox, options, cutoffs)?;
             return Ok(self.verlet.filter(points, options, cutoffs, 0..self.verlet.len(), &mut sink));
         }
-        let form = self.direct.prepare(points, simbox, options)?;
+        let form = self.direct.prepare(points, simbox, options, cutoffs)?;
         self.builds += 1;
         Ok(self.direct.run(form, options, cutoffs, 1, &mut sink).0)
     }

@@ -15,6 +15,9 @@
 pub enum Algorithm {
     /// Picks the one expected fastest. This is the rule, written here only (the README, the
     /// C header and the Python docs refer to it):
+    /// 0. with cutoffs per pair ([`PairCutoffs`](crate::PairCutoffs)) whose reach radii differ by
+    ///    a factor 2 or more, and more than 64 points: OCTREE with leaves at several levels
+    ///    (docs/levels.md); otherwise the rules below, at the largest pair cutoff;
     /// 1. BRUTE_FORCE when n^2 times the periodic images it would visit is at most 4096 (a
     ///    handful of points: building cells costs more than testing every pair);
     /// 2. GRID when the dense grid has at most 8 cells per point (a dense or moderately dilute
@@ -38,6 +41,9 @@ pub enum Algorithm {
 
 /// Rule 1 of [`Algorithm::Auto`]: the brute force when n^2 times the images is at most this.
 pub(crate) const AUTO_BRUTE_FORCE_WORK: f64 = 4096.0;
+/// Rule 0 of [`Algorithm::Auto`]: leaves at several levels for cutoffs per pair above this many
+/// points (below, rule 1's brute force may be cheaper).
+pub(crate) const AUTO_LEVELS_POINTS: usize = 64;
 /// Rule 2 of [`Algorithm::Auto`]: the grid when it has at most this many cells per point.
 pub(crate) const AUTO_GRID_CELLS_PER_POINT: f64 = 8.0;
 

@@ -335,3 +335,75 @@ fn bad_cutoffs_are_refused_and_lose_nothing() {
         assert!(list.is_empty(), "a pair cutoff of 0 keeps no pair, not even coincident points");
     }
 }
+
+/// Systems where the reach radii differ tenfold and a hundredfold, in periodic, triclinic
+/// mixed and open boxes large enough for leaves at several levels: the octree gives the brute
+/// force's pairs with the same distance bits, on 1 and 2 threads, with and without a skin, and
+/// its small points do not scan the large points' leaves at the large cutoff: it tests a
+/// fraction of the candidates of the grid, which runs at the largest pair cutoff.
+#[test]
+fn leaves_at_several_levels_give_the_brute_force_pairs_and_test_fewer_candidates() {
+    let cells = [
+        ([[24.0, 0.0, 0.0], [0.0, 24.0, 0.0], [0.0, 0.0, 24.0]], [true; 3]),
+        ([[24.0, 0.0, 0.0], [5.0, 22.0, 0.0], [-3.0, 4.0, 23.0]], [true, false, true]),
+        ([[24.0, 0.0, 0.0], [0.0, 24.0, 0.0], [0.0, 0.0, 24.0]], [false; 3]),
+    ];
+    for (rows, periodic) in cells {
+        let simbox = SimulationBox::new(rows, periodic);
+        let mut rng = StdRng::seed_from_u64(21);
+        let n = 4000;
+        let points: Vec<[f64; 3]> = (0..n)
+            .map(|_| {
+                let f = [rng.random::<f64>(), rng.random::<f64>(), rng.random::<f64>()];
+                [0, 1, 2].map(|c| (0..3).map(|k| f[k] * rows[k][c]).sum())
+            })
+            .collect();
+        // Bidisperse 1:10 (one point in twenty is large) and log-uniform 1:100.
+        let bidisperse: Vec<f64> = (0..n).map(|k| if k % 20 == 0 { 1.6 } else { 0.16 }).collect();
+        let polydisperse: Vec<f64> = (0..n).map(|_| 1.6 * 100f64.powf(-rng.random::<f64>())).collect();
+        for (name, radii) in [("1:10", &bidisperse), ("1:100", &polydisperse)] {
+            let cutoffs = PairCutoffs::Radii(radii);
+            for inclusive in [false, true] {
+                let base = Options::new(1.0).inclusive(inclusive).return_distances(true);
+                let brute = neighbor_list_with(&points, &simbox, &base.algorithm(Algorithm::BruteForce), cutoffs);
+                let want: std::collections::BTreeMap<Key, u64> =
+                    brute.0.iter().zip(&brute.1).map(|(&k, &d)| (k, d)).collect();
+                assert_eq!(want.len(), brute.0.len(), "no pair twice");
+                for (n_threads, skin) in [(1, 0.0), (2, 0.0), (1, 0.3), (2, 0.3)] {
+                    let o = base.algorithm(Algorithm::Octree).n_threads(n_threads).skin(skin);
+                    let label = format!("{name} {periodic:?} inclusive {inclusive} {n_threads} threads skin {skin}");
+                    let got = neighbor_list_with(&points, &simbox, &o, cutoffs);
+                    let got: std::collections::BTreeMap<Key, u64> =
+                        got.0.iter().zip(&got.1).map(|(&k, &d)| (k, d)).collect();
+                    if skin == 0.0 {
+                        assert_eq!(got, want, "{label}");
+                    } else {
+                        // The Verlet filter measures the input positions, not the wrapped ones:
+                        // the same pairs, distances that may differ in the last bit.
+                        assert!(got.keys().eq(want.keys()), "{label}");
+                    }
+                }
+            }
+            let tests = |algorithm| {
+                let o = Options::new(1.0).algorithm(algorithm);
+                NeighborSearch::new().compute_with_cutoffs(&points, &simbox, &o, cutoffs).unwrap().distance_tests()
+            };
+            let (octree, grid) = (tests(Algorithm::Octree), tests(Algorithm::Grid));
+            assert!(4 * octree < grid, "{name} {periodic:?}: the octree tested {octree} candidates, the grid {grid}");
+        }
+    }
+}
+
+/// The pairs of a search as canonical keys with their distance bits.
+fn neighbor_list_with(
+    points: &[[f64; 3]],
+    simbox: &SimulationBox,
+    o: &Options,
+    c: PairCutoffs,
+) -> (Vec<Key>, Vec<u64>) {
+    let mut search = NeighborSearch::new();
+    let list = search.compute_with_cutoffs(points, simbox, o, c).unwrap();
+    let shifts = list.shifts().unwrap();
+    let keys = list.pairs().iter().zip(shifts).map(|(p, s)| canonical(p[0], p[1], *s)).collect();
+    (keys, list.distances().unwrap().iter().map(|d| d.to_bits()).collect())
+}

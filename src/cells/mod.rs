@@ -1,9 +1,11 @@
 //! Layer 2, cells: the structures that group binned points by leaf. The octree of the paper's
-//! Algorithm 1 with the adjacent-leaf tables of its Algorithm 2, and the dense grid baseline.
+//! Algorithm 1 with the adjacent-leaf tables of its Algorithm 2, its leaves at several depths
+//! for cutoffs per pair, and the dense grid baseline.
 
 pub(crate) mod adjacency;
 pub(crate) mod chains;
 pub(crate) mod grid;
+pub(crate) mod levels;
 pub(crate) mod morton;
 pub(crate) mod octree;
 pub(crate) mod sorted_points;

@@ -142,6 +142,11 @@ impl MortonSort {
         }
     }
 
+    /// The keys of the points in `order`, sorted.
+    pub fn keys(&self) -> &[u64] {
+        &self.keys
+    }
+
     /// Whether equal keys mean equal leaves.
     pub fn whole_keys(&self) -> bool {
         self.shift == 0

@@ -54,7 +54,12 @@ fn child_position(coord: [u32; 3], level: usize) -> u8 {
 impl Octree {
     /// Step (1): the smallest cube of side 2^n leaves (n >= 1) that covers `dims` leaves.
     pub fn reset(&mut self, dims: [u32; 3]) {
-        self.depth = cube_depth(dims);
+        self.reset_depth(cube_depth(dims));
+    }
+
+    /// Step (1) for a cube of 2^`depth` leaves per side.
+    pub fn reset_depth(&mut self, depth: usize) {
+        self.depth = depth;
         self.nodes.clear();
         self.nodes.push([EMPTY; 8]); // the root
     }
@@ -70,9 +75,18 @@ impl Octree {
     /// and returns the leaf's path.
     #[inline]
     pub fn insert(&mut self, coord: [u32; 3]) -> LeafPath {
+        self.insert_cell(coord, 0)
+    }
+
+    /// Step (3) for a cell of `level` (0: a leaf; a cell of level l > 0 is the node at level
+    /// l - 1, 2^l leaves per side): walks from the root to the cell that holds leaf `coord`,
+    /// creating the missing nodes, the cell's own among them. The path is filled from `level`
+    /// up; the cell is the entry `(stack[level], index[level])`.
+    #[inline]
+    pub fn insert_cell(&mut self, coord: [u32; 3], level: usize) -> LeafPath {
         let mut path = LeafPath { stack: [0; MAX_DEPTH], index: [0; MAX_DEPTH] };
         let mut node = Self::ROOT;
-        for level in (0..self.depth).rev() {
+        for level in (level..self.depth).rev() {
             let pos = child_position(coord, level);
             path.stack[level] = node;
             path.index[level] = pos;
@@ -92,9 +106,16 @@ impl Octree {
     /// The path of an existing leaf's parent chain, or None when a node on the way is absent.
     #[inline]
     pub fn find(&self, coord: [u32; 3]) -> Option<LeafPath> {
+        self.find_cell(coord, 0)
+    }
+
+    /// The path of the cell of `level` that holds leaf `coord` (as [`insert_cell`](Self::insert_cell)
+    /// fills it), or None when a node above the cell is absent.
+    #[inline]
+    pub fn find_cell(&self, coord: [u32; 3], level: usize) -> Option<LeafPath> {
         let mut path = LeafPath { stack: [0; MAX_DEPTH], index: [0; MAX_DEPTH] };
         let mut node = Self::ROOT;
-        for level in (0..self.depth).rev() {
+        for level in (level..self.depth).rev() {
             let pos = child_position(coord, level);
             path.stack[level] = node;
             path.index[level] = pos;
@@ -123,12 +144,25 @@ impl Octree {
     /// -1, 0 or +1, not all 0), or None when it lies outside the cube or is absent.
     #[inline]
     pub fn adjacent(&self, path: &LeafPath, d: [i32; 3]) -> Option<(u32, u8)> {
+        self.adjacent_at(path, d, 0)
+    }
+
+    /// Algorithm 2 at the depth of the cells of `level`: the slot of the same-size neighbour
+    /// of the cell whose path (from `level` up) is `path`, or None outside the cube or in an
+    /// absent subtree. The climb and the descent are those of the leaves, over the levels above.
+    #[inline]
+    pub fn adjacent_at(&self, path: &LeafPath, d: [i32; 3], level: usize) -> Option<(u32, u8)> {
         let pp = 8 * direction_block(d).expect("a direction, not (0, 0, 0)");
         let nodes = &self.nodes;
-        adjacent_leaf(pp, &path.stack[..self.depth], &path.index[..self.depth], |q, pos| {
+        adjacent_leaf(pp, &path.stack[level..self.depth], &path.index[level..self.depth], |q, pos| {
             let c = nodes[q as usize][pos as usize];
             (c != EMPTY).then_some(c)
         })
+    }
+
+    /// Nodes in the arena (node ids are below it).
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
     }
 
     /// The slot of the leaf at offset `d` from the leaf at `coord` (whose path is `path`), with
@@ -292,9 +326,15 @@ impl LeafSet for OctreeLeaves {
 /// the leaves of the binning without wrapping. Otherwise the target is looked up from the root.
 #[inline(always)]
 pub(crate) fn within_cube_step(binning: &Binning, coord: [u32; 3], d: [i32; 3]) -> Option<[i32; 3]> {
+    within_cube_step_in(binning.dims, coord, d)
+}
+
+/// [`within_cube_step`] for cells of `dims` per axis (the cells of one level).
+#[inline(always)]
+pub(crate) fn within_cube_step_in(dims: [u32; 3], coord: [u32; 3], d: [i32; 3]) -> Option<[i32; 3]> {
     for k in 0..3 {
         let t = coord[k] as i64 + d[k] as i64;
-        if d[k].abs() > 1 || t < 0 || t >= binning.dims[k] as i64 {
+        if d[k].abs() > 1 || t < 0 || t >= dims[k] as i64 {
             return None;
         }
     }

@@ -18,6 +18,10 @@ pub(crate) struct SortedPoints {
     /// Whole cell vectors removed from each sorted point (empty when no axis is periodic):
     /// kept in sorted order so that the shift of an accepted pair needs no random access.
     pub image: Vec<[i32; 3]>,
+    /// The reach radius of each sorted point when cutoffs differ from pair to pair and the
+    /// leaves sit at several levels (`cells/levels.rs`); empty otherwise. The distance tests
+    /// then take (rho_i + rho_j)^2 as the limit of each candidate.
+    pub rho: Vec<f64>,
 }
 
 impl SortedPoints {
@@ -101,7 +105,12 @@ impl SortedPoints {
 
     /// Bytes of the per-point arrays (the `start` array is counted with the cells).
     pub fn point_bytes(&self) -> usize {
-        vec_bytes(&self.order) + vec_bytes(&self.x) + vec_bytes(&self.y) + vec_bytes(&self.z) + vec_bytes(&self.image)
+        vec_bytes(&self.order)
+            + vec_bytes(&self.x)
+            + vec_bytes(&self.y)
+            + vec_bytes(&self.z)
+            + vec_bytes(&self.image)
+            + vec_bytes(&self.rho)
     }
 }
 

@@ -78,11 +78,18 @@ pub(crate) struct Binning {
     /// Leaf offsets within reach that are positive in lexicographic order: meeting each image
     /// pair (i, j, S) / (j, i, -S) from exactly one side.
     pub half_stencil: Vec<[i32; 3]>,
+    /// The width of a leaf along each axis, in the units distances take: a displacement of
+    /// length r moves a point by at most r / leaf_width[k] leaves along axis k.
+    pub leaf_width: [f64; 3],
 }
 
 impl Binning {
-    /// Validates the input and bins it. On error `self` may be partly overwritten, but it is
-    /// private scratch: nothing the caller sees has changed.
+    /// Validates the input and bins it into leaves of side `cutoff / divisions`. On periodic
+    /// axes the leaf count is a multiple of `tile` (a power of two; 1 for any count), so that
+    /// cells of `tile` leaves per side tile the period exactly; the caller checks that the
+    /// period holds `tile` leaves. On error `self` may be partly overwritten, but it is private
+    /// scratch: nothing the caller sees has changed.
+    #[allow(clippy::too_many_arguments)]
     pub fn prepare(
         &mut self,
         points: &[[f64; 3]],
@@ -90,6 +97,7 @@ impl Binning {
         cutoff: f64,
         inclusive: bool,
         divisions: u32,
+        tile: u32,
         parallel: bool,
     ) -> Result<(), Error> {
         validate(points, cutoff)?;
@@ -128,7 +136,8 @@ impl Binning {
         let mut stencil = 1.0;
         for k in 0..3 {
             let leaves = if periodic[k] {
-                (basis.face_distance[k] / leaf_side).floor().max(1.0)
+                let tile = tile as f64;
+                (basis.face_distance[k] / (leaf_side * tile)).floor().max(1.0) * tile
             } else if points.is_empty() {
                 1.0
             } else {
@@ -203,6 +212,9 @@ impl Binning {
         }
         self.dims = dims;
         self.reach = reach;
+        // Fractional coordinates move by at most r / face_distance (1 on open axes).
+        self.leaf_width =
+            [0, 1, 2].map(|k| if periodic[k] { basis.face_distance[k] / dims[k] as f64 } else { leaf_side });
         self.cutoff2 = cutoff * cutoff;
         self.inclusive = inclusive;
         self.basis = Some(basis);
@@ -251,11 +263,18 @@ impl Binning {
     /// falls outside an open axis.
     #[inline]
     pub fn offset_leaf(&self, coord: [u32; 3], offset: [i32; 3]) -> Option<([u32; 3], [i32; 3])> {
+        self.offset_leaf_in(self.dims, coord, offset)
+    }
+
+    /// [`offset_leaf`](Self::offset_leaf) among cells of `dims` per axis that tile the period
+    /// (the cells of one level of the octree).
+    #[inline]
+    pub fn offset_leaf_in(&self, dims: [u32; 3], coord: [u32; 3], offset: [i32; 3]) -> Option<([u32; 3], [i32; 3])> {
         let periodic = self.basis().periodic;
         let mut target = [0u32; 3];
         let mut shift = [0i32; 3];
         for k in 0..3 {
-            let m = self.dims[k] as i64;
+            let m = dims[k] as i64;
             let t = coord[k] as i64 + offset[k] as i64;
             if periodic[k] {
                 let q = t.div_euclid(m);

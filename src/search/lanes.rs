@@ -79,13 +79,25 @@ fn best_available() -> Simd {
     Simd::Portable
 }
 
+/// The limit of a distance test: one squared distance for every candidate, or per candidate
+/// (rho_i + rho_j)^2 from the reach radius of the point and a column of the candidates'.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Limit<'a> {
+    All(f64),
+    Reach { rho_i: f64, rho: &'a [f64] },
+}
+
 /// Bit k set when candidate k of `c` (columns of `LANES` entries), seen from `xi` through the
 /// shift vectors `v` (when given), is within `limit`. Entries may be NaN: never within.
 #[inline(always)]
 #[allow(unsafe_code)]
-pub(crate) fn lane_mask(simd: Simd, xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f64]; 3]>, limit: f64) -> u32 {
+pub(crate) fn lane_mask(simd: Simd, xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f64]; 3]>, limit: Limit) -> u32 {
     let c = c.map(|col| <&[f64; LANES]>::try_from(col).expect("LANES entries"));
     let v = v.map(|v| v.map(|col| <&[f64; LANES]>::try_from(col).expect("LANES entries")));
+    let limit = match limit {
+        Limit::All(l) => Lanes::All(l),
+        Limit::Reach { rho_i, rho } => Lanes::Reach(rho_i, <&[f64; LANES]>::try_from(rho).expect("LANES entries")),
+    };
     #[cfg(target_arch = "x86_64")]
     {
         // SAFETY: `detect` returned this path only where the CPU has its features.
@@ -99,14 +111,25 @@ pub(crate) fn lane_mask(simd: Simd, xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f
     mask_portable(xi, c, v, limit)
 }
 
+/// [`Limit`] with its column as one register's worth.
+#[derive(Clone, Copy)]
+enum Lanes<'a> {
+    All(f64),
+    Reach(f64, &'a [f64; LANES]),
+}
+
 #[inline(always)]
-fn mask_portable(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: f64) -> u32 {
+fn mask_portable(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: Lanes) -> u32 {
     let mut mask = 0;
     for k in 0..LANES {
         let mut r = [c[0][k] - xi[0], c[1][k] - xi[1], c[2][k] - xi[2]];
         if let Some(v) = v {
             r = [r[0] + v[0][k], r[1] + v[1][k], r[2] + v[2][k]];
         }
+        let limit = match limit {
+            Lanes::All(l) => l,
+            Lanes::Reach(rho_i, rho) => (rho_i + rho[k]) * (rho_i + rho[k]),
+        };
         mask |= ((super::norm2(r) <= limit) as u32) << k;
     }
     mask
@@ -115,14 +138,14 @@ fn mask_portable(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod x86 {
-    use super::LANES;
+    use super::{Lanes, LANES};
     use std::arch::x86_64::*;
 
     /// Only where the CPU has AVX-512F. (No closures here: they would not inherit the
     /// target feature.)
     #[target_feature(enable = "avx512f")]
     #[inline]
-    pub fn mask_avx512(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: f64) -> u32 {
+    pub fn mask_avx512(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: Lanes) -> u32 {
         // SAFETY: each column holds LANES doubles, one register.
         let (mut rx, mut ry, mut rz) = unsafe {
             (
@@ -140,20 +163,28 @@ mod x86 {
             }
         }
         let d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(rx, rx), _mm512_mul_pd(ry, ry)), _mm512_mul_pd(rz, rz));
-        _mm512_cmp_pd_mask::<_CMP_LE_OQ>(d2, _mm512_set1_pd(limit)) as u32
+        let limit = match limit {
+            Lanes::All(l) => _mm512_set1_pd(l),
+            Lanes::Reach(rho_i, rho) => {
+                // SAFETY: `rho` holds LANES doubles.
+                let s = _mm512_add_pd(_mm512_set1_pd(rho_i), unsafe { _mm512_loadu_pd(rho.as_ptr()) });
+                _mm512_mul_pd(s, s)
+            }
+        };
+        _mm512_cmp_pd_mask::<_CMP_LE_OQ>(d2, limit) as u32
     }
 
     /// Only where the CPU has AVX2.
     #[target_feature(enable = "avx2")]
     #[inline]
-    pub fn mask_avx2(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: f64) -> u32 {
+    pub fn mask_avx2(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: Lanes) -> u32 {
         half_avx2(xi, c, v, limit, 0) | half_avx2(xi, c, v, limit, 4) << 4
     }
 
     /// Lanes `at..at + 4` of [`mask_avx2`].
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn half_avx2(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: f64, at: usize) -> u32 {
+    fn half_avx2(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: Lanes, at: usize) -> u32 {
         debug_assert!(at + 4 <= LANES);
         // SAFETY: each column holds LANES doubles, lanes at..at + 4 among them.
         let (mut rx, mut ry, mut rz) = unsafe {
@@ -172,7 +203,15 @@ mod x86 {
             }
         }
         let d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)), _mm256_mul_pd(rz, rz));
-        _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LE_OQ>(d2, _mm256_set1_pd(limit))) as u32
+        let limit = match limit {
+            Lanes::All(l) => _mm256_set1_pd(l),
+            Lanes::Reach(rho_i, rho) => {
+                // SAFETY: `rho` holds LANES doubles, lanes at..at + 4 among them.
+                let s = _mm256_add_pd(_mm256_set1_pd(rho_i), unsafe { _mm256_loadu_pd(rho.as_ptr().add(at)) });
+                _mm256_mul_pd(s, s)
+            }
+        };
+        _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LE_OQ>(d2, limit)) as u32
     }
 }
 
@@ -209,10 +248,23 @@ mod tests {
             let limit = if round % 2 == 0 { crate::search::norm2(r) } else { 0.5 };
             let c = [&cols[0][..], &cols[1][..], &cols[2][..]];
             let v = [&shifts[0][..], &shifts[1][..], &shifts[2][..]];
+            let rho: Vec<f64> = (0..LANES).map(|_| random()).collect();
+            let rho_i = random();
             for shifted in [None, Some(v)] {
-                let want = lane_mask(Simd::Portable, xi, c, shifted, limit);
+                let want = lane_mask(Simd::Portable, xi, c, shifted, Limit::All(limit));
+                let reach = Limit::Reach { rho_i, rho: &rho };
+                let want_reach = lane_mask(Simd::Portable, xi, c, shifted, reach);
+                for k in 0..LANES {
+                    let mut r = [cols[0][k] - xi[0], cols[1][k] - xi[1], cols[2][k] - xi[2]];
+                    if let Some(v) = shifted {
+                        r = [r[0] + v[0][k], r[1] + v[1][k], r[2] + v[2][k]];
+                    }
+                    let within = crate::search::norm2(r) <= (rho_i + rho[k]) * (rho_i + rho[k]);
+                    assert_eq!(want_reach >> k & 1 == 1, within, "lane {k} of the reach limit");
+                }
                 for &path in &paths {
-                    assert_eq!(lane_mask(path, xi, c, shifted, limit), want, "{path:?} round {round}");
+                    assert_eq!(lane_mask(path, xi, c, shifted, Limit::All(limit)), want, "{path:?} round {round}");
+                    assert_eq!(lane_mask(path, xi, c, shifted, reach), want_reach, "{path:?} reach, round {round}");
                 }
                 if round % 2 == 0 && shifted.is_none() {
                     assert_ne!(want & 1 << 2, 0, "the candidate at the limit passes");

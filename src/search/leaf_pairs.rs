@@ -5,7 +5,7 @@
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::geometry::binning::Binning;
 use crate::memory::vec_bytes;
-use crate::search::lanes::{lane_mask, Simd, LANES};
+use crate::search::lanes::{lane_mask, Limit, Simd, LANES};
 use crate::search::{input_shift, norm2, pair_vector, PairSink, BLOCK};
 use std::ops::{ControlFlow, Range};
 
@@ -20,6 +20,8 @@ pub(crate) struct Neighborhood {
     y: Vec<f64>,
     z: Vec<f64>,
     slot: Vec<u32>,
+    /// The candidates' reach radii, when the points have them (leaves at several levels).
+    rho: Vec<f64>,
     /// Number of unshifted neighborhood, which come first.
     shifted: usize,
     /// For candidates `shifted..` (indexed from `shifted`): the shift vector, added after the
@@ -47,6 +49,7 @@ impl Neighborhood {
             v.clear();
         }
         self.slot.clear();
+        self.rho.clear();
         self.shift.clear();
         self.shifted = 0;
     }
@@ -75,6 +78,9 @@ impl Neighborhood {
             self.y.extend_from_slice(&sorted.y[run.clone()]);
             self.z.extend_from_slice(&sorted.z[run.clone()]);
         }
+        if !sorted.rho.is_empty() {
+            self.rho.extend_from_slice(&sorted.rho[run.clone()]);
+        }
         self.slot.extend(run.map(|s| s as u32));
         if shift == [0; 3] {
             debug_assert!(self.shift.is_empty(), "unshifted candidates first");
@@ -93,7 +99,7 @@ impl Neighborhood {
         for v in [&mut self.x, &mut self.y, &mut self.z] {
             v.extend([f64::NAN; LANES]);
         }
-        for v in [&mut self.vx, &mut self.vy, &mut self.vz] {
+        for v in [&mut self.vx, &mut self.vy, &mut self.vz, &mut self.rho] {
             v.extend([0.0; LANES]);
         }
     }
@@ -101,6 +107,7 @@ impl Neighborhood {
     pub fn bytes(&self) -> usize {
         [&self.x, &self.y, &self.z, &self.vx, &self.vy, &self.vz].iter().map(|v| vec_bytes(v)).sum::<usize>()
             + vec_bytes(&self.slot)
+            + vec_bytes(&self.rho)
             + vec_bytes(&self.shift)
             + vec_bytes(&self.neighbors)
     }
@@ -136,14 +143,37 @@ pub(crate) fn search_leaves<L: LeafSet, S: PairSink>(
     neighborhood: &mut Neighborhood,
     sink: &mut S,
 ) -> ControlFlow<()> {
+    if set.sorted().rho.is_empty() {
+        search_leaves_on::<false, L, S>(binning, set, owned, leaves, neighborhood, sink)
+    } else {
+        search_leaves_on::<true, L, S>(binning, set, owned, leaves, neighborhood, sink)
+    }
+}
+
+/// `search_leaves` with one limit for every candidate, or (`REACH`) the reach radii of the
+/// points, on the best path of the CPU.
+#[allow(unsafe_code)]
+#[inline(always)]
+fn search_leaves_on<const REACH: bool, L: LeafSet, S: PairSink>(
+    binning: &Binning,
+    set: &L,
+    owned: u32,
+    leaves: Range<usize>,
+    neighborhood: &mut Neighborhood,
+    sink: &mut S,
+) -> ControlFlow<()> {
     #[cfg(target_arch = "x86_64")]
     match Simd::detect() {
         // SAFETY: `detect` returns a path only where the CPU has its features.
-        Simd::Avx512 => return unsafe { x86::search_leaves_avx512(binning, set, owned, leaves, neighborhood, sink) },
-        Simd::Avx2 => return unsafe { x86::search_leaves_avx2(binning, set, owned, leaves, neighborhood, sink) },
+        Simd::Avx512 => {
+            return unsafe { x86::search_leaves_avx512::<REACH, L, S>(binning, set, owned, leaves, neighborhood, sink) }
+        }
+        Simd::Avx2 => {
+            return unsafe { x86::search_leaves_avx2::<REACH, L, S>(binning, set, owned, leaves, neighborhood, sink) }
+        }
         Simd::Portable => {}
     }
-    search_leaves_with(Simd::Portable, binning, set, owned, leaves, neighborhood, sink)
+    search_leaves_with::<REACH, L, S>(Simd::Portable, binning, set, owned, leaves, neighborhood, sink)
 }
 
 /// `search_leaves` compiled with the features of each path.
@@ -152,7 +182,7 @@ mod x86 {
     use super::*;
 
     #[target_feature(enable = "avx512f")]
-    pub fn search_leaves_avx512<L: LeafSet, S: PairSink>(
+    pub fn search_leaves_avx512<const REACH: bool, L: LeafSet, S: PairSink>(
         binning: &Binning,
         set: &L,
         owned: u32,
@@ -160,11 +190,11 @@ mod x86 {
         neighborhood: &mut Neighborhood,
         sink: &mut S,
     ) -> ControlFlow<()> {
-        search_leaves_with(Simd::Avx512, binning, set, owned, leaves, neighborhood, sink)
+        search_leaves_with::<REACH, L, S>(Simd::Avx512, binning, set, owned, leaves, neighborhood, sink)
     }
 
     #[target_feature(enable = "avx2")]
-    pub fn search_leaves_avx2<L: LeafSet, S: PairSink>(
+    pub fn search_leaves_avx2<const REACH: bool, L: LeafSet, S: PairSink>(
         binning: &Binning,
         set: &L,
         owned: u32,
@@ -172,13 +202,13 @@ mod x86 {
         neighborhood: &mut Neighborhood,
         sink: &mut S,
     ) -> ControlFlow<()> {
-        search_leaves_with(Simd::Avx2, binning, set, owned, leaves, neighborhood, sink)
+        search_leaves_with::<REACH, L, S>(Simd::Avx2, binning, set, owned, leaves, neighborhood, sink)
     }
 }
 
 /// The leaf loop on path `simd` (inlined into each compiled path).
 #[inline(always)]
-fn search_leaves_with<L: LeafSet, S: PairSink>(
+fn search_leaves_with<const REACH: bool, L: LeafSet, S: PairSink>(
     simd: Simd,
     binning: &Binning,
     set: &L,
@@ -253,7 +283,7 @@ fn search_leaves_with<L: LeafSet, S: PairSink>(
                 let from = if first_batch { si - ra.start + 1 } else { 0 };
                 let run = if si < a_owned { from..total } else { own..owned_candidates };
                 neighborhood.tests += run.len() as u64;
-                point_against_candidates(sorted, si, neighborhood, run, limit, simd, sink)?;
+                point_against_candidates::<REACH, S>(sorted, si, neighborhood, run, limit, simd, sink)?;
             }
             next = end;
             if next >= neighbors.len() {
@@ -279,7 +309,7 @@ fn half_neighbors<L: LeafSet>(set: &L, binning: &Binning, a: usize, out: &mut Ve
 /// Sorted point `si` against the gathered candidates in `run`: the unshifted ones, then those
 /// seen through periodic faces.
 #[inline(always)]
-fn point_against_candidates<S: PairSink>(
+fn point_against_candidates<const REACH: bool, S: PairSink>(
     sorted: &SortedPoints,
     si: usize,
     c: &Neighborhood,
@@ -289,14 +319,15 @@ fn point_against_candidates<S: PairSink>(
     sink: &mut S,
 ) -> ControlFlow<()> {
     let split = c.shifted.clamp(run.start, run.end);
-    point_against_run::<false, S>(sorted, si, c, run.start..split, limit, simd, sink)?;
-    point_against_run::<true, S>(sorted, si, c, split..run.end, limit, simd, sink)
+    point_against_run::<false, REACH, S>(sorted, si, c, run.start..split, limit, simd, sink)?;
+    point_against_run::<true, REACH, S>(sorted, si, c, split..run.end, limit, simd, sink)
 }
 
 /// Point `si` against candidates `run`, all unshifted or all shifted (`SHIFTED`), `LANES` at a
-/// time (the columns are padded so that the last lanes can be read).
+/// time (the columns are padded so that the last lanes can be read), within `limit` or, with
+/// `REACH`, within the sum of the two reach radii.
 #[inline(always)]
-fn point_against_run<const SHIFTED: bool, S: PairSink>(
+fn point_against_run<const SHIFTED: bool, const REACH: bool, S: PairSink>(
     sorted: &SortedPoints,
     si: usize,
     c: &Neighborhood,
@@ -317,6 +348,14 @@ fn point_against_run<const SHIFTED: bool, S: PairSink>(
         }
     };
     let (i, image) = (sorted.order[si], &sorted.image);
+    let rho_i = if REACH { sorted.rho[si] } else { 0.0 };
+    let limit_of = |lanes: Range<usize>| {
+        if REACH {
+            Limit::Reach { rho_i, rho: &c.rho[lanes] }
+        } else {
+            Limit::All(limit)
+        }
+    };
     // Blocks of up to `BLOCK` candidates: the masks of their lanes first (no branch), then the
     // accepted ones, few of them.
     let mut start = run.start;
@@ -333,13 +372,15 @@ fn point_against_run<const SHIFTED: bool, S: PairSink>(
             for g in 0..groups {
                 let lanes = g * LANES..(g + 1) * LANES;
                 let v = [&vx[lanes.clone()], &vy[lanes.clone()], &vz[lanes.clone()]];
-                let columns = [&xs[lanes.clone()], &ys[lanes.clone()], &zs[lanes]];
+                let columns = [&xs[lanes.clone()], &ys[lanes.clone()], &zs[lanes.clone()]];
+                let limit = limit_of(start + lanes.start..start + lanes.end);
                 hits |= (lane_mask(simd, xi, columns, Some(v), limit) as u64) << (g * LANES);
             }
         } else {
             for g in 0..groups {
                 let lanes = g * LANES..(g + 1) * LANES;
-                let columns = [&xs[lanes.clone()], &ys[lanes.clone()], &zs[lanes]];
+                let columns = [&xs[lanes.clone()], &ys[lanes.clone()], &zs[lanes.clone()]];
+                let limit = limit_of(start + lanes.start..start + lanes.end);
                 hits |= (lane_mask(simd, xi, columns, None, limit) as u64) << (g * LANES);
             }
         }
