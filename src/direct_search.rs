@@ -210,13 +210,21 @@ impl DirectSearch {
         // A box the binning will refuse: let it say why.
         let Ok(basis) = Basis::new(simbox) else { return Ok(None) };
         cutoffs.reach_radii(&mut self.reach);
-        let Some(plan) = LevelPlan::new(&self.reach, &basis) else { return Ok(None) };
-        let (binning, morton) = (&mut self.binning, &mut self.morton);
+        let Some(mut plan) = LevelPlan::new(&self.reach, &basis) else { return Ok(None) };
+        let (binning, morton, reach) = (&mut self.binning, &mut self.morton, &self.reach);
         let mut binned = Ok(());
         self.parallel.install(threads, || {
             let tile = 1 << (plan.levels - 1);
             binned = binning.prepare(points, simbox, plan.leaf_cutoff, options.inclusive, 1, tile, threads > 1);
-            if binned.is_ok() {
+            if binned.is_err() {
+                return;
+            }
+            morton.sort(&binning.coords, binning.dims, threads > 1);
+            // Leaves too sparse to pay for their lookups merge, as in the one-level octree.
+            let merged = if morton.whole_keys() { plan.sparse_levels(&morton.order, morton.keys(), reach) } else { 0 };
+            if merged > 0 {
+                plan = plan.merge(merged);
+                binning.coarsen(merged);
                 morton.sort(&binning.coords, binning.dims, threads > 1);
             }
         });

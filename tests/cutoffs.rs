@@ -339,8 +339,9 @@ fn bad_cutoffs_are_refused_and_lose_nothing() {
 /// Systems where the reach radii differ tenfold and a hundredfold, in periodic, triclinic
 /// mixed and open boxes large enough for leaves at several levels: the octree gives the brute
 /// force's pairs with the same distance bits, on 1 and 2 threads, with and without a skin, and
-/// its small points do not scan the large points' leaves at the large cutoff: it tests a
-/// fraction of the candidates of the grid, which runs at the largest pair cutoff.
+/// its small points do not scan the large points' leaves at the large cutoff: it tests under
+/// half the candidates of the grid, which runs at the largest pair cutoff, even with its sparse
+/// finest leaves merged (which trades candidates for fewer leaves).
 #[test]
 fn leaves_at_several_levels_give_the_brute_force_pairs_and_test_fewer_candidates() {
     let cells = [
@@ -389,7 +390,7 @@ fn leaves_at_several_levels_give_the_brute_force_pairs_and_test_fewer_candidates
                 NeighborSearch::new().compute_with_cutoffs(&points, &simbox, &o, cutoffs).unwrap().distance_tests()
             };
             let (octree, grid) = (tests(Algorithm::Octree), tests(Algorithm::Grid));
-            assert!(4 * octree < grid, "{name} {periodic:?}: the octree tested {octree} candidates, the grid {grid}");
+            assert!(2 * octree < grid, "{name} {periodic:?}: the octree tested {octree} candidates, the grid {grid}");
         }
     }
 }

@@ -1,6 +1,7 @@
 //! The dense uniform grid, the paper's baseline: one cell per leaf position over the whole
 //! bounding box, empty or not. Its memory follows the volume, which is what the octree avoids.
 
+use crate::cells::levels::CoarseCells;
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::error::Error;
 use crate::geometry::binning::Binning;
@@ -77,6 +78,7 @@ impl LeafSet for Grid {
         &self,
         binning: &Binning,
         leaf: usize,
+        _: &mut CoarseCells,
         mut f: impl FnMut(u32, [i32; 3]) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let c = coordinates(self.dims, leaf);

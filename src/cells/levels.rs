@@ -20,7 +20,7 @@
 //! On periodic axes the leaf counts are multiples of 2^(levels - 1), so that the cells of every
 //! level tile the period exactly.
 
-use crate::cells::morton::MortonSort;
+use crate::cells::morton::{MortonSort, LEAF_COST};
 use crate::cells::octree::{cube_depth, within_cube_step_in, LeafPath, Octree};
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::cells::EMPTY;
@@ -34,6 +34,8 @@ const MAX_LEVELS: usize = 10;
 /// Levels pay only where the reach radii differ this much: below, one cutoff tests few more
 /// candidates than the levels would, and saves their lookups.
 const MIN_RATIO: f64 = 2.0;
+/// Most levels by which sparse finest leaves are merged.
+const MAX_MERGED: usize = 2;
 /// Periodic faces must hold the coarsest cells with this margin over the leaf margins.
 const FACE_MARGIN: f64 = 1.0 + 1e-6;
 
@@ -47,6 +49,23 @@ const FULL_STENCIL: [[i32; 3]; 27] = {
     }
     all
 };
+
+/// The 27 cells around the last ancestor met at each coarser level, as (leaf or `EMPTY`,
+/// shift): the fine leaves under one ancestor come one after another in Morton order, and
+/// share these lookups.
+#[derive(Debug, Default)]
+pub(crate) struct CoarseCells {
+    cells: Vec<Option<([u32; 3], Around)>>,
+}
+
+/// The 27 cells around one, each as (leaf or `EMPTY`, shift).
+type Around = [(u32, [i32; 3]); 27];
+
+impl CoarseCells {
+    pub fn clear(&mut self) {
+        self.cells.clear();
+    }
+}
 
 /// The levels of a search: the finest cell side and the number of levels.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,6 +95,43 @@ impl LevelPlan {
             return None;
         }
         Some(LevelPlan { leaf_cutoff, levels })
+    }
+
+    /// How many of the finest levels to merge (0 to `MAX_MERGED`) where leaves would hold too
+    /// few points: the cost model of the one-level octree's merge (`MortonSort::sparse_levels`),
+    /// `LEAF_COST` per occupied leaf and 14 per pair of points sharing one, summed over the
+    /// points at their levels. `keys` are the leaf keys of the points in Morton `order`.
+    pub fn sparse_levels(&self, order: &[u32], keys: &[u64], reach: &[f64]) -> usize {
+        let mut best = (f64::INFINITY, 0);
+        for j in 0..=MAX_MERGED.min(self.levels - 1) {
+            // Within one level, the points in Morton order meet each cell in one run.
+            let mut previous = vec![u64::MAX; self.levels];
+            let mut run = vec![0u64; self.levels];
+            let (mut leaves, mut squares) = (0u64, 0u64);
+            for (&i, &key) in order.iter().zip(keys) {
+                let l = self.level_of(reach[i as usize]) as usize;
+                let cell = key >> (3 * l.max(j));
+                if cell == previous[l] {
+                    run[l] += 1;
+                } else {
+                    squares += run[l] * run[l];
+                    leaves += 1;
+                    run[l] = 1;
+                    previous[l] = cell;
+                }
+            }
+            squares += run.iter().map(|r| r * r).sum::<u64>();
+            let cost = LEAF_COST * leaves as f64 + 14.0 * squares as f64;
+            if cost < best.0 {
+                best = (cost, j);
+            }
+        }
+        best.1
+    }
+
+    /// The plan with its `merged` finest levels made one: cells twice as wide per level merged.
+    pub fn merge(self, merged: usize) -> LevelPlan {
+        LevelPlan { leaf_cutoff: self.leaf_cutoff * (1u64 << merged) as f64, levels: self.levels - merged }
     }
 
     /// The level of a point of reach radius `rho`: the finest whose cells are 2 rho wide.
@@ -272,6 +328,7 @@ impl LeafSet for LevelLeaves {
         &self,
         binning: &Binning,
         leaf: usize,
+        cache: &mut CoarseCells,
         mut f: impl FnMut(u32, [i32; 3]) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let level = self.leaf_level[leaf] as usize;
@@ -285,23 +342,36 @@ impl LeafSet for LevelLeaves {
         for &coarse in self.occupied.iter().filter(|&&l| l as usize > level) {
             let coarse = coarse as usize;
             let ancestor = coord.map(|c| c >> (coarse - level));
-            // The leaf's span in leaves, grown by the reach (one leaf more for rounding), in
-            // cells of the coarser level, relative to the ancestor. The reach is at most the
-            // coarser cell, so the span never leaves the 27.
+            // The leaf's span in leaves, grown by the reach (and a millionth of a leaf for the
+            // rounding of the binning), in cells of the coarser level, relative to the
+            // ancestor. The reach is at most the coarser cell, so the span never leaves the 27.
             let reach = self.largest[level] + self.largest[coarse];
             let mut span = [(0i32, 0i32); 3];
             for k in 0..3 {
-                let grow = (reach / binning.leaf_width[k]).ceil() as i64 + 1;
-                let low = ((coord[k] as i64) << level) - grow;
-                let high = ((coord[k] as i64 + 1) << level) - 1 + grow;
-                let cell = |leaf: i64| leaf.div_euclid(1 << coarse) - ancestor[k] as i64;
+                let grow = reach / binning.leaf_width[k] + 1e-6;
+                let cell = |leaf: f64| (leaf / (1u64 << coarse) as f64).floor() as i64 - ancestor[k] as i64;
+                let low = ((coord[k] as u64) << level) as f64 - grow;
+                let high = ((coord[k] as u64 + 1) << level) as f64 + grow;
                 span[k] = (cell(low).max(-1) as i32, cell(high).min(1) as i32);
             }
-            for d in FULL_STENCIL {
-                if (0..3).all(|k| span[k].0 <= d[k] && d[k] <= span[k].1) {
-                    if let Some((b, shift)) = self.neighbor(binning, coarse, &path, ancestor, d) {
-                        f(b, shift)?;
+            if cache.cells.len() < self.dims.len() {
+                cache.cells.resize(self.dims.len(), None);
+            }
+            let cells = match &mut cache.cells[coarse] {
+                Some((at, cells)) if *at == ancestor => cells,
+                entry => {
+                    let mut cells = [(EMPTY, [0; 3]); 27];
+                    for (cell, d) in cells.iter_mut().zip(FULL_STENCIL) {
+                        if let Some(found) = self.neighbor(binning, coarse, &path, ancestor, d) {
+                            *cell = found;
+                        }
                     }
+                    &mut entry.insert((ancestor, cells)).1
+                }
+            };
+            for (&(b, shift), d) in cells.iter().zip(FULL_STENCIL) {
+                if b != EMPTY && (0..3).all(|k| span[k].0 <= d[k] && d[k] <= span[k].1) {
+                    f(b, shift)?;
                 }
             }
         }

@@ -37,7 +37,7 @@ const MAX_COARSENING: usize = 2;
 /// The cost of an occupied leaf, in candidate tests: fitted to forced merges (one thread,
 /// 2026-12-16) of a 10,000 gas (best at 2 levels), the open floor of scripts/benchmarks.py
 /// (1 level: 0.47x the unmerged time) and dense liquids (none: 1 level costs 4x at 1,000).
-const LEAF_COST: f64 = 800.0;
+pub(crate) const LEAF_COST: f64 = 800.0;
 
 /// Below this many points a comparison sort beats the passes over 2^11 counters.
 const SMALL: usize = 2048;

@@ -6,6 +6,7 @@
 //! stores there (the head of a point chain, or a leaf number). `EMPTY` marks an absent child.
 
 use crate::cells::adjacency::{adjacent_leaf, direction_block, MAX_DEPTH};
+use crate::cells::levels::CoarseCells;
 use crate::cells::morton::MortonSort;
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::cells::EMPTY;
@@ -306,6 +307,7 @@ impl LeafSet for OctreeLeaves {
         &self,
         binning: &Binning,
         leaf: usize,
+        _: &mut CoarseCells,
         mut f: impl FnMut(u32, [i32; 3]) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let coord = self.leaf_coord[leaf];

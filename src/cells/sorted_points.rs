@@ -1,6 +1,7 @@
 //! Points sorted by leaf, contiguously (structure of arrays), and the trait every leaf set
 //! (octree leaves, grid cells) offers the leaf-pair search.
 
+use crate::cells::levels::CoarseCells;
 use crate::geometry::binning::Binning;
 use crate::memory::{resize_exact, vec_bytes};
 use rayon::prelude::*;
@@ -123,10 +124,13 @@ pub(crate) trait LeafSet: Sync {
         self.sorted().start.len() - 1
     }
     /// Calls `f` with each half-stencil neighbour of leaf `leaf` as (leaf, leaf-level shift).
+    /// `cache` is scratch the set may keep from leaf to leaf within one search (emptied when
+    /// the search starts).
     fn for_each_half_neighbor(
         &self,
         binning: &Binning,
         leaf: usize,
+        cache: &mut CoarseCells,
         f: impl FnMut(u32, [i32; 3]) -> ControlFlow<()>,
     ) -> ControlFlow<()>;
 }

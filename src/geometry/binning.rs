@@ -230,6 +230,7 @@ impl Binning {
             *c = c.map(|v| v >> levels);
         }
         self.dims = self.dims.map(|d| d.div_ceil(1 << levels));
+        self.leaf_width = self.leaf_width.map(|w| w * (1u64 << levels) as f64);
     }
 
     pub fn basis(&self) -> &Basis {

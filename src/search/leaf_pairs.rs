@@ -2,6 +2,7 @@
 //! contiguously per leaf (structure of arrays), each leaf tested against itself and against
 //! its half-stencil neighbours, every pair handed to a `PairSink`.
 
+use crate::cells::levels::CoarseCells;
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::geometry::binning::Binning;
 use crate::memory::vec_bytes;
@@ -32,6 +33,8 @@ pub(crate) struct Neighborhood {
     shift: Vec<[i32; 3]>,
     /// The half-stencil neighbours of the current leaf, gathered in more than one pass.
     neighbors: Vec<(u32, [i32; 3])>,
+    /// The leaf set's scratch from leaf to leaf (the coarser cells of leaves at several levels).
+    cache: CoarseCells,
     /// Distance tests and leaf visits (a leaf and each of its neighbours) since the last
     /// `reset_counts`.
     pub tests: u64,
@@ -230,12 +233,14 @@ fn search_leaves_with<const REACH: bool, L: LeafSet, S: PairSink>(
         }
     };
     let mut neighbors = std::mem::take(&mut neighborhood.neighbors);
+    let mut cache = std::mem::take(&mut neighborhood.cache);
+    cache.clear();
     for a in leaves {
         let ra = sorted.range(a);
         if ra.is_empty() {
             continue;
         }
-        half_neighbors(set, binning, a, &mut neighbors);
+        half_neighbors(set, binning, a, &mut cache, &mut neighbors);
         let a_owned = owned_end(ra.clone());
         neighborhood.visits += 1 + neighbors.len() as u64;
         // The neighbours in batches of at most `NEIGHBORHOOD_POINTS` points (one batch but
@@ -292,15 +297,22 @@ fn search_leaves_with<const REACH: bool, L: LeafSet, S: PairSink>(
         }
     }
     neighborhood.neighbors = neighbors;
+    neighborhood.cache = cache;
     ControlFlow::Continue(())
 }
 
 /// Leaf `a`'s half-stencil neighbours as (leaf, leaf-level shift), into `out`: the leaf loop
 /// gathers candidates from them in more than one pass.
 #[inline(always)]
-fn half_neighbors<L: LeafSet>(set: &L, binning: &Binning, a: usize, out: &mut Vec<(u32, [i32; 3])>) {
+fn half_neighbors<L: LeafSet>(
+    set: &L,
+    binning: &Binning,
+    a: usize,
+    cache: &mut CoarseCells,
+    out: &mut Vec<(u32, [i32; 3])>,
+) {
     out.clear();
-    let _ = set.for_each_half_neighbor(binning, a, |b, shift| {
+    let _ = set.for_each_half_neighbor(binning, a, cache, |b, shift| {
         out.push((b, shift));
         ControlFlow::Continue(())
     });
