@@ -24,7 +24,8 @@
 //!    shift vectors), and the binning of positions into wrapped points and leaf coordinates
 //!    that every search starts from (`simulation_box.rs`, `binning.rs`).
 //! 2. `cells/`: what groups binned points by leaf: the octree (`octree.rs`), its adjacency
-//!    tables (`adjacency.rs`), the dense grid (`grid.rs`), points sorted by leaf
+//!    tables (`adjacency.rs`), its leaves at several depths for cutoffs per pair (`levels.rs`),
+//!    the dense grid (`grid.rs`), points sorted by leaf
 //!    (`sorted_points.rs`), the Morton order the octree is built in and the merging of sparse
 //!    leaves (`morton.rs`), and the paper's chained form (`chains.rs`).
 //! 3. `search/`: the walks that find the pairs: leaf against leaf (`leaf_pairs.rs`), one
@@ -54,6 +55,7 @@
 //! | Algorithm 2 | (2)-(9) climb: `indexA[d] = pos[k]`, `p = upper[k]` | `adjacent_leaf`, its first loop |
 //! | Algorithm 2 | (10)-(16) descend along `child[indexA[d]]` | `adjacent_leaf`, its second loop |
 //! | Algorithm 2 | `hoc[indexA[0]]`, the neighbour's chain head | `Octree::entry` of the slot `adjacent_leaf` returns |
+//! | future work | leaves of several sizes, for cutoffs per pair | `LevelLeaves` (`cells/levels.rs`): Algorithm 1 with `Octree::insert_cell` at each depth, Algorithm 2 at each depth (`Octree::adjacent_at`), parent links to coarser leaves; docs/levels.md |
 //!
 //! ```
 //! use octocell::{neighbor_list, Options, SimulationBox};

@@ -6,7 +6,10 @@
 mod common;
 
 use common::*;
-use octocell::{neighbor_list, Algorithm, Error, NeighborList, Options, SimulationBox, Traversal};
+use octocell::{
+    neighbor_list, neighbor_list_with_cutoffs, Algorithm, Error, NeighborList, Options, PairCutoffs, SimulationBox,
+    Traversal,
+};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -28,13 +31,22 @@ fn run(
     neighbor_list(points, simbox, &o)
 }
 
-/// Every algorithm returns exactly the oracle's pairs, with consistent columns.
+/// Every algorithm returns exactly the oracle's pairs, with consistent columns; so do cutoffs
+/// per pair that all equal the cutoff (radii of half of it, and a one-type matrix).
 fn agrees(points: &[[f64; 3]], simbox: &SimulationBox, cutoff: f64, inclusive: bool) -> usize {
     let want = naive_pairs(points, simbox, cutoff, inclusive);
+    let radii = vec![cutoff / 2.0; points.len()];
+    let types = vec![0; points.len()];
+    let per_pair = [PairCutoffs::Radii(&radii), PairCutoffs::Types { types: &types, matrix: &[cutoff] }];
     for form in ALL {
         let list = run(points, simbox, cutoff, inclusive, form).unwrap_or_else(|e| panic!("{form:?}: {e}"));
         assert_eq!(keys(&list), want, "{form:?} inclusive {inclusive}");
         check_columns(&list, points, simbox, cutoff, inclusive, 1e-12);
+        for cutoffs in per_pair {
+            let o = Options::new(cutoff).algorithm(form.0).traversal(form.1).inclusive(inclusive);
+            let list = neighbor_list_with_cutoffs(points, simbox, &o, cutoffs).unwrap();
+            assert_eq!(keys(&list), want, "{form:?} inclusive {inclusive} {cutoffs:?}");
+        }
     }
     want.len()
 }
