@@ -183,13 +183,13 @@ def run_lammps(x, cell, pbc, cutoff, full):
     return result
 
 
-def run_lammps_binned(x, cell, pbc, cutoff, full, binsize):
+def run_lammps_binned(x, cell, pbc, cutoff, full, binsize, types=None):
     """LAMMPS's own neighbour list in a child process: Debian's LAMMPS is built without C++
     exceptions, so an error of LAMMPS ends the process; its screen output says why."""
     import tempfile
 
     screen = tempfile.NamedTemporaryFile(suffix=".lammps.txt", delete=False).name
-    result, code = in_child(_lammps_worker, (x, cell, pbc, cutoff, full, binsize, screen))
+    result, code = in_child(_lammps_worker, (x, cell, pbc, cutoff, full, binsize, screen, types))
     if result is None:
         text = Path(screen).read_text(errors="replace") if Path(screen).exists() else ""
         errors = [line for line in text.splitlines() if "ERROR" in line]
@@ -198,12 +198,15 @@ def run_lammps_binned(x, cell, pbc, cutoff, full, binsize):
     return result
 
 
-def _lammps_worker(x, cell, pbc, cutoff, full, binsize, screen, queue):
-    queue.put(_lammps_list(x, cell, pbc, cutoff, full, binsize, screen))
+def _lammps_worker(x, cell, pbc, cutoff, full, binsize, screen, types, queue):
+    queue.put(_lammps_list(x, cell, pbc, cutoff, full, binsize, screen, types))
 
 
-def _lammps_list(x, cell, pbc, cutoff, full, binsize, screen):
-    """LAMMPS's own neighbour list of pair style zero, ghosts mapped back to (owner, shift)."""
+def _lammps_list(x, cell, pbc, cutoff, full, binsize, screen, types=None):
+    """LAMMPS's own neighbour list of pair style zero, ghosts mapped back to (owner, shift).
+    With `types` = (a type per point from 0, a symmetric matrix), a cutoff per pair of types
+    (`pair_coeff I J cutoff`) and `cutoff` the largest. (`neighbor multi` crashes Debian's 2021
+    LAMMPS when its list is read through the Python module: the bins are LAMMPS's default.)"""
     sys.path.append("/usr/lib/python3/dist-packages")  # Debian's lammps module, after our numpy
     try:
         from lammps import lammps
@@ -225,23 +228,31 @@ def _lammps_list(x, cell, pbc, cutoff, full, binsize, screen):
         if xy == xz == yz == 0:
             region = f"block {lo[0]} {hi[0]} {lo[1]} {hi[1]} {lo[2]} {hi[2]}"
         boundary = " ".join("p" if p else "f" for p in pbc)
+        n_types = 1 if types is None else len(types[1])
+        if types is None:
+            coeffs, style, type_of = "pair_coeff * *", "bin", [1] * len(x)
+        else:
+            m = types[1]
+            coeffs = "\n".join(f"pair_coeff {a + 1} {b + 1} {m[a][b]!r}" for a in range(n_types)
+                               for b in range(a, n_types))
+            style, type_of = "bin", [int(t) + 1 for t in types[0]]
         lmp.commands_string(f"""
             units lj
             atom_style atomic
             atom_modify map array sort 0 0.0
             boundary {boundary}
             region box {region}
-            create_box 1 box
-            mass 1 1.0
+            create_box {n_types} box
+            mass * 1.0
             pair_style zero {cutoff}
-            pair_coeff * *
+            {coeffs}
             compute full all coord/atom cutoff {cutoff}
-            neighbor 0.0 bin
+            neighbor 0.0 {style}
             neigh_modify every 1 delay 0 check no {f"binsize {binsize}" if binsize else ""}
             comm_modify cutoff {cutoff + 1.0}
         """)
         n = len(x)
-        lmp.create_atoms(n, list(range(1, n + 1)), [1] * n, x.reshape(-1).tolist())
+        lmp.create_atoms(n, list(range(1, n + 1)), type_of, x.reshape(-1).tolist())
         lmp.command("run 0 post no")
         nlocal = lmp.extract_global("nlocal")
         nghost = lmp.extract_global("nghost")
@@ -277,6 +288,57 @@ def _lammps_list(x, cell, pbc, cutoff, full, binsize, screen):
         return "fail", str(e).splitlines()[0][:120] if str(e) else type(e).__name__
     finally:
         lmp.close()
+
+
+# ---------------------------------------------------------------- cutoffs per type
+def two_sizes(n, side, ratio, periodic, tilt=0.0):
+    """Points of two types: one in ten of the larger size, a cutoff matrix of sums of radii."""
+    cell = np.array([[side, 0, 0], [tilt * side, side, 0], [-tilt * side, tilt * side, side]])
+    x = RNG.random((n, 3)) @ cell
+    types = (np.arange(n) % 10 == 0).astype(int)
+    r = np.array([0.6, 0.6 * ratio])
+    return x, cell, periodic, types, r[:, None] + r[None, :]
+
+
+def three_types(n, side):
+    """Three types and a matrix that is no sum of radii (type 2 meets type 0 only)."""
+    cell = np.eye(3) * side
+    types = RNG.integers(0, 3, n)
+    matrix = np.array([[1.2, 2.9, 4.0], [2.9, 1.0, 0.0], [4.0, 0.0, 0.5]])
+    return RNG.random((n, 3)) * side, cell, [True, True, False], types, matrix
+
+
+TYPE_SYSTEMS = [
+    ("two sizes 1:5, periodic", lambda: two_sizes(3000, 40.0, 5, [True] * 3)),
+    ("two sizes 1:10, triclinic", lambda: two_sizes(3000, 60.0, 10, [True] * 3, 0.2)),
+    ("two sizes 1:5, open", lambda: two_sizes(2000, 40.0, 5, [False] * 3)),
+    ("three types, non-additive matrix, periodic x y", lambda: three_types(3000, 30.0)),
+]
+
+
+def octocell_type_keys(x, cell, pbc, types, matrix, algorithm):
+    """octocell's half list with a cutoff per pair of types, inclusive (LAMMPS's test)."""
+    nl = octocell.NeighborList(None, algorithm=algorithm, inclusive=True, n_threads=1)
+    i, j, S = nl.compute(x, cell, pbc, "ijS", types=types, type_cutoffs=matrix)
+    return [canonical(a, b, s) for a, b, s in zip(i, j, S)]
+
+
+def validate_types(rows):
+    """LAMMPS's own half list with `pair_coeff` per pair of types against octocell's search with
+    the same matrix."""
+    failures = 0
+    for name, build in TYPE_SYSTEMS:
+        x, cell, pbc, types, matrix = build()
+        cutoff = float(matrix.max())
+        status, result, *_ = run_lammps_binned(x, cell, pbc, cutoff, False, None, (types, matrix.tolist()))
+        for algorithm in ALGORITHMS + ["brute_force"]:
+            if status != "ok":
+                rows.append((name, len(x), "LAMMPS per type", algorithm, "half", None, result))
+                continue
+            counts = compare(result, octocell_type_keys(x, cell, pbc, types, matrix, algorithm))
+            rows.append((name, len(x), "LAMMPS per type", algorithm, "half", counts, f"{len(result)} pairs"))
+            failures += sum(counts) > 0
+    return failures
 
 
 # ---------------------------------------------------------------- main
@@ -348,6 +410,7 @@ def main():
                 rows.append((name, len(x), "LAMMPS", algorithm, label, counts, note))
                 failures += sum(counts) > 0
         print(f"{name}: done after {time.time() - started:.0f} s", flush=True)
+    failures += validate_types(rows)
 
     # The report goes where the first argument says (the test command compares it with the
     # committed docs/validation.md), else to docs/validation.md itself.
@@ -360,10 +423,13 @@ def main():
         f.write("ghosts mapped back to their owner and image shift) with the inclusive test ")
         f.write("(LAMMPS builds lists with rsq <= cutneighsq). Pairs are (i, j, S) triples; a half ")
         f.write("list is compared as unordered pairs. Distances and vectors of full lists are compared ")
-        f.write("with ASE's to 1e-12 relative.\n\n")
+        f.write("with ASE's to 1e-12 relative. Systems with a cutoff per type are compared with LAMMPS's ")
+        f.write("half list of `pair_style zero` with `pair_coeff I J cutoff` per pair of types ")
+        f.write("against octocell's search with the same matrix (`types=`, ")
+        f.write("`type_cutoffs=`, inclusive).\n\n")
         f.write("| system | N | cutoff | reference | algorithm | list | missing | extra | duplicates | note |\n")
         f.write("|---|---|---|---|---|---|---|---|---|---|\n")
-        cutoffs = {name: c for name, _, c in SYSTEMS}
+        cutoffs = {name: c for name, _, c in SYSTEMS} | {name: "per type" for name, _ in TYPE_SYSTEMS}
         for name, n, ref, algorithm, label, counts, note in rows:
             if counts is None:
                 who = "" if note.startswith("octocell") else f"{ref} cannot: "
