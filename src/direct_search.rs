@@ -145,7 +145,7 @@ impl DirectSearch {
     ) -> Result<Form, Error> {
         validate_ghosts(points.len(), simbox, options)?;
         let threads = thread_count(options, points.len());
-        if let Some(form) = self.prepare_levels(points, simbox, options, cutoffs, threads)? {
+        if let Some(form) = self.prepare_levels(points, simbox, options, cutoffs, threads) {
             return Ok(form);
         }
         self.plan = None;
@@ -192,7 +192,7 @@ impl DirectSearch {
 
     /// The leaves at several levels, when they apply: the binning at the finest level's cells,
     /// periodic leaf counts a multiple of the coarsest cells, the points in Morton order.
-    /// None (and nothing binned) when one level serves.
+    /// None when one level serves or the finest leaves cannot be binned.
     fn prepare_levels(
         &mut self,
         points: &[[f64; 3]],
@@ -200,23 +200,23 @@ impl DirectSearch {
         options: &Options,
         cutoffs: Option<&CutoffRule>,
         threads: usize,
-    ) -> Result<Option<Form>, Error> {
-        let Some(cutoffs) = cutoffs else { return Ok(None) };
+    ) -> Option<Form> {
+        let cutoffs = cutoffs?;
         let eligible = matches!(options.algorithm, Algorithm::Octree)
             || options.algorithm == Algorithm::Auto && points.len() > AUTO_LEVELS_POINTS;
         if !eligible || options.traversal != Traversal::LeafPairs || options.leaf_divisions != 1 {
-            return Ok(None);
+            return None;
         }
         // A box the binning will refuse: let it say why.
-        let Ok(basis) = Basis::new(simbox) else { return Ok(None) };
+        let basis = Basis::new(simbox).ok()?;
         cutoffs.reach_radii(&mut self.reach);
-        let Some(mut plan) = LevelPlan::new(&self.reach, &basis) else { return Ok(None) };
+        let mut plan = LevelPlan::new(&self.reach, &basis)?;
         let (binning, morton, reach) = (&mut self.binning, &mut self.morton, &self.reach);
-        let mut binned = Ok(());
+        let mut binned = false;
         self.parallel.install(threads, || {
             let tile = 1 << (plan.levels - 1);
-            binned = binning.prepare(points, simbox, plan.leaf_cutoff, options.inclusive, 1, tile, threads > 1);
-            if binned.is_err() {
+            binned = binning.prepare(points, simbox, plan.leaf_cutoff, options.inclusive, 1, tile, threads > 1).is_ok();
+            if !binned {
                 return;
             }
             morton.sort(&binning.coords, binning.dims, threads > 1);
@@ -228,13 +228,13 @@ impl DirectSearch {
                 morton.sort(&binning.coords, binning.dims, threads > 1);
             }
         });
-        binned?;
-        if !self.morton.whole_keys() {
-            // A cube deeper than the keys: the one-level octree's path.
-            return Ok(None);
+        if !binned || !self.morton.whole_keys() {
+            // Leaves of the finest level too many for the extent, or a cube deeper than the
+            // keys: the one-level search (which reports the input's errors, if any).
+            return None;
         }
         self.plan = Some(plan);
-        Ok(Some(Form::LeafPairs(Cells::Levels)))
+        Some(Form::LeafPairs(Cells::Levels))
     }
 
     /// Runs the search of `form` (the binning prepared) into `out`, on up to `threads`

@@ -7,7 +7,9 @@
 mod common;
 
 use common::*;
-use octocell::{Algorithm, Error, NeighborSearch, Options, PairCutoffs, SimulationBox, Traversal};
+use octocell::{
+    neighbor_list_with_cutoffs, Algorithm, Error, NeighborSearch, Options, PairCutoffs, SimulationBox, Traversal,
+};
 use proptest::prelude::*;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -407,4 +409,20 @@ fn neighbor_list_with(
     let shifts = list.shifts().unwrap();
     let keys = list.pairs().iter().zip(shifts).map(|(p, s)| canonical(p[0], p[1], *s)).collect();
     (keys, list.distances().unwrap().iter().map(|d| d.to_bits()).collect())
+}
+
+/// Radii so small beside the extent that the finest leaves would be too many to address: the
+/// one-level search at the largest cutoff runs instead, with the same pairs.
+#[test]
+fn finest_leaves_too_many_for_the_extent_fall_back_to_one_level() {
+    let points = [[0.0; 3], [1.5, 0.0, 0.0], [1.0e7, 0.0, 0.0], [1.0e7 + 0.0015, 0.0, 0.0]];
+    let radii = [1.0, 1.0, 0.001, 0.001];
+    for algorithm in [Algorithm::Octree, Algorithm::Auto, Algorithm::BruteForce] {
+        let o = Options::new(1.0).algorithm(algorithm);
+        let list = neighbor_list_with_cutoffs(&points, &SimulationBox::open(), &o, PairCutoffs::Radii(&radii));
+        let mut pairs = list.unwrap().pairs().to_vec();
+        pairs.iter_mut().for_each(|p| p.sort());
+        pairs.sort();
+        assert_eq!(pairs, [[0, 1], [2, 3]], "{algorithm:?}");
+    }
 }
