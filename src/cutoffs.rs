@@ -32,7 +32,7 @@ pub enum PairCutoffs<'a> {
     /// One radius per point (finite, at least 0): c_ij = r_i + r_j.
     Radii(&'a [f64]),
     /// One type per point (0 to n_types - 1) and a symmetric n_types x n_types matrix, row
-    /// major, of finite cutoffs of at least 0: c_ij = matrix[types[i] * n_types + types[j]].
+    /// major, of finite cutoffs of at least 0: c_ij = `matrix[types[i] * n_types + types[j]]`.
     Types {
         /// The type of each point.
         types: &'a [u32],
