@@ -42,8 +42,11 @@ static void test_status_names(void) {
     CHECK(strcmp(octocell_status_name(OCTOCELL_TOO_MANY_PAIRS), "OCTOCELL_TOO_MANY_PAIRS") == 0);
     CHECK(strcmp(octocell_status_name(OCTOCELL_OUT_OF_MEMORY), "OCTOCELL_OUT_OF_MEMORY") == 0);
     CHECK(strcmp(octocell_status_name(OCTOCELL_BOX_OVERFLOW), "OCTOCELL_BOX_OVERFLOW") == 0);
-#endif
+    CHECK(strcmp(octocell_status_name(OCTOCELL_INVALID_CUTOFFS), "OCTOCELL_INVALID_CUTOFFS") == 0);
+    const uint32_t unknown[] = {19, 20, 99, 1000, (uint32_t)-1, 0x7f7f7f7f};
+#else
     const uint32_t unknown[] = {18, 20, 99, 1000, (uint32_t)-1, 0x7f7f7f7f};
+#endif
     for (size_t k = 0; k < sizeof unknown / sizeof *unknown; k++)
         CHECK(strcmp(octocell_status_name(unknown[k]), "unknown status") == 0);
 }
