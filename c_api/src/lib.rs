@@ -451,20 +451,27 @@ macro_rules! field {
     };
 }
 
-/// The points, box and options of a call, in Rust.
-type Converted<'a> = (Cow<'a, [[f64; 3]]>, SimulationBox, Options);
+/// The points, box, options and cutoffs per pair (if any) of a call, in Rust.
+struct Converted<'a> {
+    points: Cow<'a, [[f64; 3]]>,
+    simbox: SimulationBox,
+    options: Options,
+    cutoffs: Option<CutoffArrays<'a>>,
+}
 
 /// Checks and converts the C arguments. Returns the points (borrowed, or copied when they are
-/// not aligned to a double) and the Rust box and options.
+/// not aligned to a double), the Rust box and options, and the cutoffs per pair when `cutoffs`
+/// is not NULL.
 ///
 /// # Safety
-/// Each pointer is NULL or valid for the reads `octocell_neighbors` documents.
+/// Each pointer is NULL or valid for the reads `octocell_neighbors_with_cutoffs` documents.
 unsafe fn convert<'a>(
     points: *const f64,
     n_points: usize,
     box_rows: *const f64,
     periodic: *const bool,
     options: *const octocell_options,
+    cutoffs: *const octocell_pair_cutoffs,
 ) -> Result<Converted<'a>, octocell_status> {
     use octocell_status::*;
     if options.is_null() {
@@ -564,7 +571,9 @@ unsafe fn convert<'a>(
         // the caller does not write during the call (its contract); n_points * 24 fits isize.
         Cow::Borrowed(unsafe { std::slice::from_raw_parts(points.cast::<[f64; 3]>(), n_points) })
     };
-    Ok((points, SimulationBox::new(rows, periodic), options))
+    // SAFETY: `cutoffs` follows its documented contract.
+    let cutoffs = unsafe { pair_cutoffs(cutoffs, n_points) }?;
+    Ok(Converted { points, simbox: SimulationBox::new(rows, periodic), options, cutoffs })
 }
 
 /// Finds every pair closer than `options->cutoff`.
@@ -718,15 +727,11 @@ unsafe fn neighbors(
         return fail(octocell_status::OCTOCELL_NULL_POINTER, "list is NULL".into());
     }
     // SAFETY: the pointers follow the contract documented above.
-    let (points, simbox, options) = match unsafe { convert(points, n_points, r#box, periodic, options) } {
-        Ok(v) => v,
-        Err(status) => return status,
-    };
-    // SAFETY: `cutoffs` follows its documented contract.
-    let cutoffs = match unsafe { pair_cutoffs(cutoffs, n_points) } {
-        Ok(c) => c,
-        Err(status) => return status,
-    };
+    let Converted { points, simbox, options, cutoffs } =
+        match unsafe { convert(points, n_points, r#box, periodic, options, cutoffs) } {
+            Ok(v) => v,
+            Err(status) => return status,
+        };
     // SAFETY: `list` is non-null and points to a list the caller zeroed or passed back
     // unchanged, used by no other thread during the call; its fields are integers and raw
     // pointers, valid whatever their bits.
@@ -868,16 +873,12 @@ unsafe fn visit_pairs(
     let Some(callback) = callback else {
         return fail(octocell_status::OCTOCELL_NULL_POINTER, "callback is NULL".into());
     };
-    // SAFETY: the pointers follow the contract of `octocell_neighbors`.
-    let (points, simbox, options) = match unsafe { convert(points, n_points, r#box, periodic, options) } {
-        Ok(v) => v,
-        Err(status) => return status,
-    };
-    // SAFETY: `cutoffs` follows its documented contract.
-    let cutoffs = match unsafe { pair_cutoffs(cutoffs, n_points) } {
-        Ok(c) => c,
-        Err(status) => return status,
-    };
+    // SAFETY: the pointers follow the contract of `octocell_neighbors_with_cutoffs`.
+    let Converted { points, simbox, options, cutoffs } =
+        match unsafe { convert(points, n_points, r#box, periodic, options, cutoffs) } {
+            Ok(v) => v,
+            Err(status) => return status,
+        };
     let options = options.skin(0.0);
     let visit = |p: octocell_core::Pair| {
         // SAFETY: the caller's callback, called as its type documents; `shift` and `vector`

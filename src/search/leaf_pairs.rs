@@ -137,7 +137,6 @@ const NEIGHBORHOOD_POINTS: usize = 1 << 16;
 /// Compiled once per instruction set (AVX-512, AVX2, portable) and picked at run time by
 /// [`Simd::detect`]; the distance tests take the matching path of [`lane_mask`]. Rust never
 /// fuses or reorders floating-point operations, so every path gives the same bits.
-#[allow(unsafe_code)]
 pub(crate) fn search_leaves<L: LeafSet, S: PairSink>(
     binning: &Binning,
     set: &L,
