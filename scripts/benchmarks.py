@@ -223,17 +223,8 @@ def run_lammps(directory, workdir):
     """Serial LAMMPS: a data file, `pair_style zero` at the cutoff, no skin, a list every step;
     its Neigh time per build, its neighbour count, and its peak RSS growth over reading the data."""
     points, rows, periodic, cutoff = read_system(directory)
-    lo = points.min(0) - 1.0 if not all(periodic) else np.zeros(3)
-    hi = points.max(0) + 1.0 if not all(periodic) else np.diag(rows)
     data = os.path.join(workdir, "lammps.data")
-    with open(data, "w") as f:
-        f.write(f"octocell benchmark\n\n{len(points)} atoms\n1 atom types\n\n")
-        for k, axis in enumerate("xyz"):
-            f.write(f"{float(lo[k])!r} {float(hi[k])!r} {axis}lo {axis}hi\n")
-        f.write("\nMasses\n\n1 1.0\n\nAtoms # atomic\n\n")
-        np.savetxt(f, np.column_stack([np.arange(1, len(points) + 1), np.ones(len(points)), points]),
-                   fmt=["%d", "%d", "%.17g", "%.17g", "%.17g"])
-    boundary = " ".join("p" if p else "f" for p in periodic)
+    boundary = write_lammps_data(data, points, rows, periodic)
     steps = 5
     results = {}
     for mode in ("baseline", "run"):
@@ -253,14 +244,36 @@ def run_lammps(directory, workdir):
             error = next((line for line in text.splitlines() if "ERROR" in line), f"exit {child.returncode}")
             return {"code": "lammps", "threads": 1, "skipped": error.strip()[:200]}
         results[mode] = (text, usage.ru_maxrss * 1024)
-    text = results["run"][0]
-    neigh = float(re.search(r"^Neigh\s+\|\s+\S+\s+\|\s*([0-9.eE+-]+)", text, re.M).group(1))
-    builds = int(re.search(r"Neighbor list builds = (\d+)", text).group(1))
-    pairs = int(re.search(r"Total # of neighbors = (\d+)", text).group(1))
-    # `run` sets up once (a build) and rebuilds every step.
-    per_build = 1e3 * neigh / (builds + 1)
+    per_build, pairs, builds = lammps_per_build(results["run"][0])
     return {"code": "lammps", "threads": 1, "ms": [per_build], "pairs": pairs, "inclusive": True,
-            "rss_growth": max(0, results["run"][1] - results["baseline"][1]), "builds": builds + 1}
+            "rss_growth": max(0, results["run"][1] - results["baseline"][1]), "builds": builds}
+
+
+def write_lammps_data(path, points, rows, periodic, types=None):
+    """A LAMMPS data file of the points (`atom_style atomic`, every type of mass 1; `types` from
+    0, or all of type 1): open axes get a fixed boundary 1 beyond the points. Returns the
+    `boundary` command's arguments."""
+    types = np.zeros(len(points), dtype=int) if types is None else np.asarray(types)
+    n_types = int(types.max()) + 1 if len(types) else 1
+    lo = points.min(0) - 1.0 if not all(periodic) else np.zeros(3)
+    hi = points.max(0) + 1.0 if not all(periodic) else np.diag(rows)
+    with open(path, "w") as f:
+        f.write(f"octocell benchmark\n\n{len(points)} atoms\n{n_types} atom types\n\n")
+        for k, axis in enumerate("xyz"):
+            f.write(f"{float(lo[k])!r} {float(hi[k])!r} {axis}lo {axis}hi\n")
+        f.write("\nMasses\n\n" + "".join(f"{t + 1} 1.0\n" for t in range(n_types)) + "\nAtoms # atomic\n\n")
+        np.savetxt(f, np.column_stack([np.arange(1, len(points) + 1), types + 1, points]),
+                   fmt=["%d", "%d", "%.17g", "%.17g", "%.17g"])
+    return " ".join("p" if p else "f" for p in periodic)
+
+
+def lammps_per_build(text):
+    """(ms of Neigh time per build, neighbour count, builds) from the log of a `run` that builds
+    once at setup and then every step."""
+    neigh = float(re.search(r"^Neigh\s+\|\s+\S+\s+\|\s*([0-9.eE+-]+)", text, re.M).group(1))
+    builds = int(re.search(r"Neighbor list builds = (\d+)", text).group(1)) + 1
+    pairs = int(re.search(r"Total # of neighbors = (\d+)", text).group(1))
+    return 1e3 * neigh / builds, pairs, builds
 
 
 def measure(name, system, cutoff, codes, workdir, timeout):

@@ -21,7 +21,6 @@ vesin and freud take one cutoff only.
 import argparse
 import json
 import os
-import re
 import subprocess
 import sys
 import tempfile
@@ -110,17 +109,8 @@ def run_lammps(points, rows, periodic, radii, types, mode, workdir):
     """Serial LAMMPS with a cutoff per pair of types (the sum of the types' largest radii)."""
     n_types = int(types.max()) + 1
     largest = [float(radii[types == t].max()) if np.any(types == t) else 0.0 for t in range(n_types)]
-    lo = points.min(0) - 1.0 if not all(periodic) else np.zeros(3)
-    hi = points.max(0) + 1.0 if not all(periodic) else np.diag(rows)
     data = os.path.join(workdir, "lammps.data")
-    with open(data, "w") as f:
-        f.write(f"octocell cutoffs benchmark\n\n{len(points)} atoms\n{n_types} atom types\n\n")
-        for k, axis in enumerate("xyz"):
-            f.write(f"{float(lo[k])!r} {float(hi[k])!r} {axis}lo {axis}hi\n")
-        f.write("\nMasses\n\n" + "".join(f"{t + 1} 1.0\n" for t in range(n_types)) + "\nAtoms # atomic\n\n")
-        np.savetxt(f, np.column_stack([np.arange(1, len(points) + 1), types + 1, points]),
-                   fmt=["%d", "%d", "%.17g", "%.17g", "%.17g"])
-    boundary = " ".join("p" if p else "f" for p in periodic)
+    boundary = benchmarks.write_lammps_data(data, points, rows, periodic, types)
     coeffs = "".join(f"pair_coeff {a + 1} {b + 1} {largest[a] + largest[b]!r}\n"
                      for a in range(n_types) for b in range(a, n_types))
     script = os.path.join(workdir, f"in.{mode}")
@@ -135,10 +125,8 @@ def run_lammps(points, rows, periodic, radii, types, mode, workdir):
     if done.returncode != 0 or "ERROR" in text:
         error = next((line for line in text.splitlines() if "ERROR" in line), f"exit {done.returncode}")
         return {"code": f"lammps-{mode}", "skipped": error.strip()[:200]}
-    neigh = float(re.search(r"^Neigh\s+\|\s+\S+\s+\|\s*([0-9.eE+-]+)", text, re.M).group(1))
-    builds = int(re.search(r"Neighbor list builds = (\d+)", text).group(1))
-    pairs = int(re.search(r"Total # of neighbors = (\d+)", text).group(1))
-    return {"code": f"lammps-{mode}", "ms": [1e3 * neigh / (builds + 1)], "pairs": pairs, "inclusive": True}
+    per_build, pairs, _ = benchmarks.lammps_per_build(text)
+    return {"code": f"lammps-{mode}", "ms": [per_build], "pairs": pairs, "inclusive": True}
 
 
 def main():
