@@ -43,9 +43,15 @@ step "crates: cargo package of octocell, octocell-c and octocell-cli, without a 
 # All three packed together (octocell-c and the tool depend on the unpublished octocell); the
 # library and the C ABI are then built from their packages. The tool's package is not built
 # here: that is a debug build of chemfiles' C++ core (7.5 minutes), done by hand.
-packaged=$(cargo package --allow-dirty --no-verify -p octocell -p octocell-c -p octocell-cli 2>&1)
-if echo "$packaged" | grep -q "^warning"; then echo "$packaged"; exit 1; fi
-cargo package --quiet --allow-dirty -p octocell -p octocell-c 2>&1 | (! grep "^warning")
+if ! packaged=$(cargo package --allow-dirty --no-verify -p octocell -p octocell-c -p octocell-cli 2>&1) \
+    || echo "$packaged" | grep -q "^warning"; then
+    echo "$packaged"; exit 1
+fi
+# The verify build's output is shown whole when it fails or warns (a filter once hid an error).
+if ! verified=$(cargo package --quiet --allow-dirty -p octocell -p octocell-c 2>&1) \
+    || echo "$verified" | grep -q "^warning"; then
+    echo "$verified"; df -h . | tail -1; exit 1
+fi
 for crate in octocell octocell-c octocell-cli; do
     echo "$crate: $(tar tzf "target/package/$crate-$(sed -n 's/^version = "\(.*\)"/\1/p' Cargo.toml | head -1).crate" | sed 's|^[^/]*/||' | grep -v '^$' | tr '\n' ' ')"
 done
