@@ -42,13 +42,14 @@ RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
 step "crates: cargo package of octocell, octocell-c and octocell-cli, without a warning"
 # All three packed together (octocell-c and the tool depend on the unpublished octocell); the
 # library and the C ABI are then built from their packages. The tool's package is not built
-# here: that is a debug build of chemfiles' C++ core (7.5 minutes), done by hand.
-if ! packaged=$(cargo package --allow-dirty --no-verify -p octocell -p octocell-c -p octocell-cli 2>&1) \
+# here: that is a debug build of chemfiles' C++ core (7.5 minutes), done by hand. Offline: the
+# steps above fetched every dependency, and the registry's index is one more thing to fail.
+if ! packaged=$(cargo package --offline --allow-dirty --no-verify -p octocell -p octocell-c -p octocell-cli 2>&1) \
     || echo "$packaged" | grep -q "^warning"; then
     echo "$packaged"; exit 1
 fi
 # The verify build's output is shown whole when it fails or warns (a filter once hid an error).
-if ! verified=$(cargo package --quiet --allow-dirty -p octocell -p octocell-c 2>&1) \
+if ! verified=$(cargo package --offline --quiet --allow-dirty -p octocell -p octocell-c 2>&1) \
     || echo "$verified" | grep -q "^warning"; then
     echo "$verified"; df -h . | tail -1; exit 1
 fi
