@@ -172,10 +172,10 @@ impl DirectSearch {
                 morton.sort(&binning.coords, binning.dims, threads > 1);
                 let levels = if binning.reach == [1; 3] { morton.sparse_levels() } else { 0 };
                 if levels > 0 {
-                    // Sorted again by the merged leaves: within a leaf, points keep their
-                    // input order (owned points before ghosts, as the leaf loop needs).
+                    // Within a merged leaf, points keep their input order (owned points
+                    // before ghosts, as the leaf loop needs).
                     binning.coarsen(levels);
-                    morton.sort(&binning.coords, binning.dims, threads > 1);
+                    morton.coarsen(levels, binning.dims);
                 }
             });
         }
@@ -225,7 +225,7 @@ impl DirectSearch {
             if merged > 0 {
                 plan = plan.merge(merged);
                 binning.coarsen(merged);
-                morton.sort(&binning.coords, binning.dims, threads > 1);
+                morton.coarsen(merged, binning.dims);
             }
         });
         if !binned || !self.morton.whole_keys() {

@@ -142,6 +142,27 @@ impl MortonSort {
         }
     }
 
+    /// The sort of the same points after `Binning::coarsen(levels)` (leaf coordinates shifted
+    /// right by `levels`, `dims` the new leaf counts), without sorting again: a coarse key is
+    /// the fine key shifted by three bits a level, so the order stays sorted. Within each
+    /// coarse leaf the points go back to input order, as a fresh stable sort would give.
+    pub fn coarsen(&mut self, levels: usize, dims: [u32; 3]) {
+        debug_assert!(self.whole_keys() && levels < self.depth);
+        for key in &mut self.keys {
+            *key >>= 3 * levels;
+        }
+        let depth = cube_depth(dims);
+        debug_assert_eq!(depth, self.depth - levels);
+        self.depth = depth;
+        let mut start = 0;
+        while start < self.keys.len() {
+            let key = self.keys[start];
+            let end = start + self.keys[start..].iter().take_while(|&&k| k == key).count();
+            self.order[start..end].sort_unstable();
+            start = end;
+        }
+    }
+
     /// The keys of the points in `order`, sorted.
     pub fn keys(&self) -> &[u64] {
         &self.keys
@@ -308,6 +329,28 @@ mod tests {
             let mut parallel = MortonSort::default();
             parallel.sort_keys_parallel(&coords, 0, bits);
             assert_eq!((parallel.order, parallel.keys), (want, keys), "n {n}: on threads");
+        }
+    }
+
+    #[test]
+    fn coarsening_a_sort_gives_the_sort_of_the_coarse_leaves() {
+        let mut state = 777u64;
+        let mut random = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 40) as u32
+        };
+        for (n, dims, levels) in
+            [(1, [5, 3, 9], 1), (3000, [37, 8, 100], 2), (9000, [64, 64, 64], 1), (5000, [9, 4, 3], 3)]
+        {
+            let coords: Vec<[u32; 3]> = (0..n).map(|_| dims.map(|d| random() % d)).collect();
+            let mut sort = MortonSort::default();
+            sort.sort(&coords, dims, false);
+            let coarse: Vec<[u32; 3]> = coords.iter().map(|c| c.map(|v| v >> levels)).collect();
+            let coarse_dims = dims.map(|d| d.div_ceil(1 << levels));
+            sort.coarsen(levels, coarse_dims);
+            let mut fresh = MortonSort::default();
+            fresh.sort(&coarse, coarse_dims, false);
+            assert_eq!((sort.order, sort.keys, sort.depth), (fresh.order, fresh.keys, fresh.depth), "n {n}");
         }
     }
 }
