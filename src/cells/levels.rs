@@ -24,7 +24,7 @@ use crate::cells::morton::{MortonSort, LEAF_COST};
 use crate::cells::octree::{cube_depth, within_cube_step_in, LeafPath, Octree};
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::cells::EMPTY;
-use crate::geometry::binning::Binning;
+use crate::geometry::binning::{floor, Binning};
 use crate::geometry::simulation_box::Basis;
 use crate::memory::{resize_exact, vec_bytes};
 use std::ops::ControlFlow;
@@ -349,7 +349,7 @@ impl LeafSet for LevelLeaves {
             let mut span = [(0i32, 0i32); 3];
             for k in 0..3 {
                 let grow = reach / binning.leaf_width[k] + 1e-6;
-                let cell = |leaf: f64| (leaf / (1u64 << coarse) as f64).floor() as i64 - ancestor[k] as i64;
+                let cell = |leaf: f64| floor(leaf / (1u64 << coarse) as f64) as i64 - ancestor[k] as i64;
                 let low = ((coord[k] as u64) << level) as f64 - grow;
                 let high = ((coord[k] as u64 + 1) << level) as f64 + grow;
                 span[k] = (cell(low).max(-1) as i32, cell(high).min(1) as i32);

@@ -28,6 +28,22 @@ const PARALLEL_CHUNK: usize = 4096;
 /// A binned point: wrapped position, leaf coordinates, image.
 type Binned = ([f64; 3], [u32; 3], [i32; 3]);
 
+/// `x.floor()` without the call into libm that baseline x86-64 makes (its `roundsd` needs
+/// SSE4.1): 5% of a sparse search's time went there. Floats from 2^52 up are integers; -0.0
+/// gives 0.0.
+#[inline(always)]
+pub(crate) fn floor(x: f64) -> f64 {
+    if x.abs() >= 4503599627370496.0 {
+        return x;
+    }
+    let t = x as i64 as f64;
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
 /// The wrapped position, leaf coordinates and image of one point, or the periods it lies from
 /// the box when that is more than `MAX_IMAGE`.
 #[inline]
@@ -37,7 +53,7 @@ fn bin_point(p: &[f64; 3], basis: &Basis, dims: [u32; 3], lowest: [f64; 3], leaf
     let mut c = [0u32; 3];
     for k in 0..3 {
         let cell = if basis.periodic[k] {
-            let n = s[k].floor();
+            let n = floor(s[k]);
             if n.abs() > MAX_IMAGE {
                 return Err(n);
             }
@@ -47,8 +63,9 @@ fn bin_point(p: &[f64; 3], basis: &Basis, dims: [u32; 3], lowest: [f64; 3], leaf
         } else {
             (s[k] - lowest[k]) / leaf_side
         };
-        // Clamping only moves points that rounding put a hair outside their leaf.
-        c[k] = (cell.floor().max(0.0) as u32).min(dims[k] - 1);
+        // Clamping only moves points that rounding put a hair outside their leaf (the cast
+        // truncates, which is the floor from 0 up).
+        c[k] = (cell.max(0.0) as u32).min(dims[k] - 1);
     }
     let x = if image == [0; 3] {
         *p
@@ -321,4 +338,26 @@ pub(crate) fn validate(points: &[[f64; 3]], cutoff: f64) -> Result<(), Error> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::floor;
+
+    #[test]
+    fn floor_is_the_floor_of_libm() {
+        let mut values = vec![0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 1e-300, -1e-300, 2.5e15, -2.5e15, 1e30, -1e30];
+        values.extend([4503599627370495.5, -4503599627370495.5, 4503599627370496.0, 9.3e18, -9.3e18]);
+        let mut state = 99u64;
+        for _ in 0..10_000 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let unit = (state >> 11) as f64 / (1u64 << 53) as f64;
+            values.push((unit - 0.5) * 10f64.powi((state % 40) as i32 - 20));
+            values.push(f64::from_bits(state >> 2));
+        }
+        for x in values.into_iter().filter(|x| x.is_finite()) {
+            // Equal as numbers: -0.0 gives 0.0, which no caller tells apart.
+            assert_eq!(floor(x), x.floor(), "{x:e}");
+        }
+    }
 }
