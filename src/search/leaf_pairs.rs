@@ -17,6 +17,12 @@ use std::ops::{ControlFlow, Range};
 /// their test skips the shift.
 #[derive(Debug, Default)]
 pub(crate) struct Neighborhood {
+    /// The columns, sized ahead for each batch (`begin`): `len` entries are gathered, and
+    /// writes go to slots already there rather than through pushes that check the capacity
+    /// (in a sparse gas a leaf gathers a dozen runs of one or two points).
+    len: usize,
+    /// Whether this batch gathers the reach radii.
+    reach: bool,
     x: Vec<f64>,
     y: Vec<f64>,
     z: Vec<f64>,
@@ -41,24 +47,41 @@ pub(crate) struct Neighborhood {
     pub visits: u64,
 }
 
+/// Copies `from` into `to` without a call to memcpy, which costs more than the copy for the
+/// runs of a sparse leaf.
+#[inline(always)]
+fn copy<T: Copy>(to: &mut [T], from: &[T]) {
+    for (t, f) in to.iter_mut().zip(from) {
+        *t = *f;
+    }
+}
+
 impl Neighborhood {
     pub fn reset_counts(&mut self) {
         self.tests = 0;
         self.visits = 0;
     }
 
-    fn clear(&mut self) {
-        for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.vx, &mut self.vy, &mut self.vz] {
-            v.clear();
+    /// Empties the columns and sizes them for `count` candidates and the padding.
+    fn begin(&mut self, count: usize, reach: bool) {
+        let size = count + LANES;
+        if self.x.len() < size {
+            for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.vx, &mut self.vy, &mut self.vz] {
+                v.resize(size, 0.0);
+            }
+            self.slot.resize(size, 0);
+            self.shift.resize(size, [0; 3]);
         }
-        self.slot.clear();
-        self.rho.clear();
-        self.shift.clear();
+        if reach && self.rho.len() < size {
+            self.rho.resize(size, 0.0);
+        }
+        self.len = 0;
         self.shifted = 0;
+        self.reach = reach;
     }
 
     fn len(&self) -> usize {
-        self.x.len()
+        self.len
     }
 
     /// Appends the sorted points `run` seen through leaf-level `shift` (vector `v`). Unshifted
@@ -69,41 +92,41 @@ impl Neighborhood {
         if n == 0 {
             return;
         }
-        if n <= 4 {
-            // Sparse leaves hold a point or two: pushes beat three calls to memcpy.
-            for s in run.clone() {
-                self.x.push(sorted.x[s]);
-                self.y.push(sorted.y[s]);
-                self.z.push(sorted.z[s]);
-            }
-        } else {
-            self.x.extend_from_slice(&sorted.x[run.clone()]);
-            self.y.extend_from_slice(&sorted.y[run.clone()]);
-            self.z.extend_from_slice(&sorted.z[run.clone()]);
+        let to = self.len..self.len + n;
+        copy(&mut self.x[to.clone()], &sorted.x[run.clone()]);
+        copy(&mut self.y[to.clone()], &sorted.y[run.clone()]);
+        copy(&mut self.z[to.clone()], &sorted.z[run.clone()]);
+        if self.reach {
+            copy(&mut self.rho[to.clone()], &sorted.rho[run.clone()]);
         }
-        if !sorted.rho.is_empty() {
-            self.rho.extend_from_slice(&sorted.rho[run.clone()]);
+        for (slot, s) in self.slot[to.clone()].iter_mut().zip(run) {
+            *slot = s as u32;
         }
-        self.slot.extend(run.map(|s| s as u32));
+        self.len += n;
         if shift == [0; 3] {
-            debug_assert!(self.shift.is_empty(), "unshifted candidates first");
-            self.shifted = self.x.len();
+            debug_assert!(self.shifted == to.start, "unshifted candidates first");
+            self.shifted = self.len;
         } else {
-            self.vx.extend(std::iter::repeat_n(v[0], n));
-            self.vy.extend(std::iter::repeat_n(v[1], n));
-            self.vz.extend(std::iter::repeat_n(v[2], n));
-            self.shift.extend(std::iter::repeat_n(shift, n));
+            let at = to.start - self.shifted..to.end - self.shifted;
+            self.vx[at.clone()].fill(v[0]);
+            self.vy[at.clone()].fill(v[1]);
+            self.vz[at.clone()].fill(v[2]);
+            self.shift[at].fill(shift);
         }
     }
 
     /// `LANES` entries after the last candidate, never within the cutoff (NaN), so that every
     /// run is tested in whole lanes.
     fn pad(&mut self) {
+        let (end, shifted_end) = (self.len + LANES, self.len - self.shifted + LANES);
         for v in [&mut self.x, &mut self.y, &mut self.z] {
-            v.extend([f64::NAN; LANES]);
+            v[self.len..end].fill(f64::NAN);
         }
-        for v in [&mut self.vx, &mut self.vy, &mut self.vz, &mut self.rho] {
-            v.extend([0.0; LANES]);
+        for v in [&mut self.vx, &mut self.vy, &mut self.vz] {
+            v[self.len - self.shifted..shifted_end].fill(0.0);
+        }
+        if self.reach {
+            self.rho[self.len..end].fill(0.0);
         }
     }
 
@@ -258,7 +281,7 @@ fn search_leaves_with<const REACH: bool, L: LeafSet, S: PairSink>(
                 end += 1;
             }
             let batch = &neighbors[next..end];
-            neighborhood.clear();
+            neighborhood.begin(count, REACH);
             if first_batch {
                 neighborhood.extend(sorted, ra.clone(), [0; 3], [0.0; 3]);
             }
