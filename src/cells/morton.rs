@@ -290,6 +290,15 @@ impl MortonSort {
 mod tests {
     use super::*;
 
+    /// A linear congruential generator of 24-bit numbers from `seed`.
+    fn numbers(seed: u64) -> impl FnMut() -> u32 {
+        let mut state = seed;
+        move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 40) as u32
+        }
+    }
+
     #[test]
     fn keys_interleave_the_child_positions() {
         assert_eq!(morton_key([1, 0, 0]), 1);
@@ -309,11 +318,7 @@ mod tests {
 
     #[test]
     fn the_sort_is_a_stable_sort_by_key() {
-        let mut state = 12345u64;
-        let mut random = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 40) as u32
-        };
+        let mut random = numbers(12345);
         for (n, range, bits) in
             [(0, 4, 6), (1, 4, 6), (1000, 8, 9), (5000, 1 << 20, 60), (3000, 2, 3), (9000, 64, 18), (70_000, 100, 21)]
         {
@@ -334,11 +339,7 @@ mod tests {
 
     #[test]
     fn coarsening_a_sort_gives_the_sort_of_the_coarse_leaves() {
-        let mut state = 777u64;
-        let mut random = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 40) as u32
-        };
+        let mut random = numbers(777);
         for (n, dims, levels) in
             [(1, [5, 3, 9], 1), (3000, [37, 8, 100], 2), (9000, [64, 64, 64], 1), (5000, [9, 4, 3], 3)]
         {
