@@ -369,9 +369,15 @@ impl LeafSet for LevelLeaves {
                     &mut entry.insert((ancestor, cells)).1
                 }
             };
-            for (&(b, shift), d) in cells.iter().zip(FULL_STENCIL) {
-                if b != EMPTY && (0..3).all(|k| span[k].0 <= d[k] && d[k] <= span[k].1) {
-                    f(b, shift)?;
+            // The span's cells in the order of FULL_STENCIL (index 9 (d0 + 1) + 3 (d1 + 1) + d2 + 1).
+            for d0 in span[0].0..=span[0].1 {
+                for d1 in span[1].0..=span[1].1 {
+                    for d2 in span[2].0..=span[2].1 {
+                        let (b, shift) = cells[(9 * (d0 + 1) + 3 * (d1 + 1) + d2 + 1) as usize];
+                        if b != EMPTY {
+                            f(b, shift)?;
+                        }
+                    }
                 }
             }
         }
