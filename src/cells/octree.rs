@@ -143,7 +143,7 @@ impl Octree {
 
     /// Algorithm 2: the entry of the same-size neighbour leaf in direction `d` (each component
     /// -1, 0 or +1, not all 0), or None when it lies outside the cube or is absent.
-    #[inline]
+    #[inline(always)]
     pub fn adjacent(&self, path: &LeafPath, d: [i32; 3]) -> Option<(u32, u8)> {
         self.adjacent_at(path, d, 0)
     }
@@ -168,8 +168,10 @@ impl Octree {
 
     /// The slot of the leaf at offset `d` from the leaf at `coord` (whose path is `path`), with
     /// the leaf-level periodic shift. Algorithm 2 inside the cube; periodic wraps and reaches
-    /// beyond one leaf are looked up from the root.
-    #[inline]
+    /// beyond one leaf are looked up from the root. Inlined: returned through the stack, its
+    /// Option was written in two stores and read back in one load that spans them, which stalls
+    /// store forwarding (that one load took 8% of an unmerged 10,000-point gas's time).
+    #[inline(always)]
     pub fn neighbor_slot(
         &self,
         binning: &Binning,
