@@ -256,6 +256,7 @@ impl LevelLeaves {
         let rho = &mut self.sorted.rho;
         rho.clear();
         rho.extend(self.order.iter().map(|&i| reach[i as usize]));
+        self.sorted.bound_leaves();
     }
 
     /// The leaf of a cell's entry (a leaf number at level 0, a node at higher levels).

@@ -256,6 +256,7 @@ impl OctreeLeaves {
                 self.leaf_coord.push(coord);
             }
             self.sorted.gather(binning, &morton.order, parallel);
+            self.sorted.bound_leaves();
             self.leaf = Vec::new();
             return;
         }
@@ -287,6 +288,7 @@ impl OctreeLeaves {
             self.leaf_coord[*leaf as usize] = coord;
         }
         self.sorted.sort(binning, &self.leaf, leaves, parallel);
+        self.sorted.bound_leaves();
     }
 
     /// Tree nodes, leaf starts and leaf coordinates: the part that follows space.

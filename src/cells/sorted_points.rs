@@ -23,6 +23,36 @@ pub(crate) struct SortedPoints {
     /// leaves sit at several levels (`cells/levels.rs`); empty otherwise. The distance tests
     /// then take (rho_i + rho_j)^2 as the limit of each candidate.
     pub rho: Vec<f64>,
+    /// Each leaf's bounding box, when the leaf set bounds its leaves (`bound_leaves`: the
+    /// octree's leaves, which are all occupied; not the dense grid's cells): the search skips
+    /// a neighbour whose box is beyond the cutoff of the leaf's box, as GROMACS's cluster
+    /// lists do, so that a sparse leaf gathers and tests fewer candidates.
+    pub bounds: Vec<Bounds>,
+    /// Each leaf's largest reach radius, when `rho` and `bounds` are filled.
+    pub leaf_rho: Vec<f64>,
+    /// An absolute margin the box test adds to every limit: far above the rounding of the
+    /// distances (1e-9 of the largest coordinate), so that no pair within the cutoff is lost.
+    pub slack: f64,
+}
+
+/// The bounding box of a leaf's points.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Bounds {
+    pub lo: [f64; 3],
+    pub hi: [f64; 3],
+}
+
+impl Bounds {
+    /// The squared distance between this box and `other` moved by `v`.
+    #[inline(always)]
+    pub fn gap2(&self, other: &Bounds, v: [f64; 3]) -> f64 {
+        let mut sum = 0.0;
+        for k in 0..3 {
+            let gap = (other.lo[k] + v[k] - self.hi[k]).max(self.lo[k] - (other.hi[k] + v[k])).max(0.0);
+            sum += gap * gap;
+        }
+        sum
+    }
 }
 
 impl SortedPoints {
@@ -94,6 +124,31 @@ impl SortedPoints {
         }
     }
 
+    /// Fills `bounds` (and `leaf_rho` when the points have reach radii) from the sorted
+    /// columns and `start`.
+    pub fn bound_leaves(&mut self) {
+        let leaves = self.start.len() - 1;
+        self.bounds.clear();
+        self.leaf_rho.clear();
+        let mut largest = 0.0f64;
+        for leaf in 0..leaves {
+            let run = self.range(leaf);
+            let mut b = Bounds { lo: [f64::INFINITY; 3], hi: [f64::NEG_INFINITY; 3] };
+            for (k, column) in [&self.x, &self.y, &self.z].into_iter().enumerate() {
+                for &c in &column[run.clone()] {
+                    b.lo[k] = b.lo[k].min(c);
+                    b.hi[k] = b.hi[k].max(c);
+                }
+                largest = largest.max(b.lo[k].abs()).max(b.hi[k].abs());
+            }
+            self.bounds.push(b);
+            if !self.rho.is_empty() {
+                self.leaf_rho.push(self.rho[run].iter().fold(0.0f64, |m, &r| m.max(r)));
+            }
+        }
+        self.slack = 1e-9 * largest;
+    }
+
     #[inline(always)]
     pub fn range(&self, c: usize) -> Range<usize> {
         self.start[c] as usize..self.start[c + 1] as usize
@@ -112,6 +167,8 @@ impl SortedPoints {
             + vec_bytes(&self.z)
             + vec_bytes(&self.image)
             + vec_bytes(&self.rho)
+            + vec_bytes(&self.bounds)
+            + vec_bytes(&self.leaf_rho)
     }
 }
 
@@ -133,4 +190,46 @@ pub(crate) trait LeafSet: Sync {
         cache: &mut CoarseCells,
         f: impl FnMut(u32, [i32; 3]) -> ControlFlow<()>,
     ) -> ControlFlow<()>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The box gap never exceeds the distance of any pair of points of the two boxes, so a
+    /// neighbour culled by it holds no pair within the cutoff; and it is exact for two points.
+    #[test]
+    fn the_gap_of_two_boxes_bounds_every_pair_distance() {
+        let mut state = 5u64;
+        let mut random = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..2000 {
+            let n = 1 + case % 4;
+            let spread = if case % 3 == 0 { 1e-3 } else { 3.0 };
+            let a: Vec<[f64; 3]> = (0..n).map(|_| [0.0; 3].map(|_| spread * random())).collect();
+            let b: Vec<[f64; 3]> = (0..n).map(|_| [0.0; 3].map(|_| spread * random() + 2.0 * random())).collect();
+            let v = [0.0; 3].map(|_| if case % 2 == 0 { 0.0 } else { 4.0 * random() - 2.0 });
+            let bound = |p: &[[f64; 3]]| {
+                let mut b = Bounds { lo: [f64::INFINITY; 3], hi: [f64::NEG_INFINITY; 3] };
+                for q in p {
+                    for k in 0..3 {
+                        b.lo[k] = b.lo[k].min(q[k]);
+                        b.hi[k] = b.hi[k].max(q[k]);
+                    }
+                }
+                b
+            };
+            let gap2 = bound(&a).gap2(&bound(&b), v);
+            let closest = a
+                .iter()
+                .flat_map(|p| b.iter().map(move |q| (0..3).map(|k| (q[k] + v[k] - p[k]).powi(2)).sum::<f64>()))
+                .fold(f64::INFINITY, f64::min);
+            assert!(gap2 <= closest * (1.0 + 1e-12), "case {case}: gap^2 {gap2} above the closest pair {closest}");
+            if n == 1 {
+                assert!((gap2 - closest).abs() <= 1e-12 * closest.max(1.0), "case {case}: one point each");
+            }
+        }
+    }
 }

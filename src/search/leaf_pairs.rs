@@ -5,6 +5,7 @@
 use crate::cells::levels::CoarseCells;
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::geometry::binning::Binning;
+use crate::geometry::simulation_box::Basis;
 use crate::memory::vec_bytes;
 use crate::search::lanes::{lane_mask, Limit, Simd, LANES};
 use crate::search::{input_shift, norm2, pair_vector, PairSink, BLOCK};
@@ -245,6 +246,7 @@ fn search_leaves_with<const REACH: bool, L: LeafSet, S: PairSink>(
     let sorted = set.sorted();
     let basis = binning.basis();
     let limit = binning.squared_limit();
+    let cutoff = limit.sqrt();
     let ghosts = owned != u32::MAX;
     // The end of a leaf's owned points (a binary search, only when there are ghosts).
     let owned_end = |r: Range<usize>| {
@@ -263,6 +265,9 @@ fn search_leaves_with<const REACH: bool, L: LeafSet, S: PairSink>(
             continue;
         }
         half_neighbors(set, binning, a, &mut cache, &mut neighbors);
+        if !sorted.bounds.is_empty() {
+            cull_neighbors::<REACH>(sorted, basis, a, cutoff, &mut neighbors);
+        }
         let a_owned = owned_end(ra.clone());
         neighborhood.visits += 1 + neighbors.len() as u64;
         // The neighbours in batches of at most `NEIGHBORHOOD_POINTS` points (one batch but
@@ -337,6 +342,31 @@ fn half_neighbors<L: LeafSet>(
     let _ = set.for_each_half_neighbor(binning, a, cache, |b, shift| {
         out.push((b, shift));
         ControlFlow::Continue(())
+    });
+}
+
+/// Drops the neighbours of leaf `a` whose bounding box lies beyond `cutoff` of `a`'s (with
+/// `REACH`, beyond the sum of the two leaves' largest reach radii): no pair of theirs can be
+/// within it. The limit carries the points' slack, and that of the shift vector.
+#[inline(always)]
+fn cull_neighbors<const REACH: bool>(
+    sorted: &SortedPoints,
+    basis: &Basis,
+    a: usize,
+    cutoff: f64,
+    neighbors: &mut Vec<(u32, [i32; 3])>,
+) {
+    let bounds = &sorted.bounds[a];
+    let reach = if REACH { sorted.leaf_rho[a] } else { cutoff };
+    neighbors.retain(|&(b, shift)| {
+        let (v, slack) = if shift == [0; 3] {
+            ([0.0; 3], sorted.slack)
+        } else {
+            let v = basis.shift_vector(shift);
+            (v, sorted.slack + 1e-9 * v.iter().fold(0.0f64, |m, c| m.max(c.abs())))
+        };
+        let within = if REACH { reach + sorted.leaf_rho[b as usize] } else { reach } + slack;
+        bounds.gap2(&sorted.bounds[b as usize], v) <= within * within
     });
 }
 
