@@ -256,7 +256,8 @@ impl LevelLeaves {
         let rho = &mut self.sorted.rho;
         rho.clear();
         rho.extend(self.order.iter().map(|&i| reach[i as usize]));
-        self.sorted.bound_leaves();
+        let (coords, levels) = (&self.leaf_coord, &self.leaf_level);
+        self.sorted.bound_leaves(binning, |leaf| (coords[leaf], 1 << levels[leaf]));
     }
 
     /// The leaf of a cell's entry (a leaf number at level 0, a node at higher levels).
@@ -335,7 +336,11 @@ impl LeafSet for LevelLeaves {
         let level = self.leaf_level[leaf] as usize;
         let coord = self.leaf_coord[leaf];
         let path = self.tree.find_cell(coord.map(|c| c << level), level).expect("every leaf is in the tree");
+        let reach = self.sorted.leaf_rho[leaf] + self.largest[level];
         for &d in &binning.half_stencil {
+            if self.sorted.beyond(leaf, d, reach) {
+                continue;
+            }
             if let Some((b, shift)) = self.neighbor(binning, level, &path, coord, d) {
                 f(b, shift)?;
             }

@@ -256,7 +256,7 @@ impl OctreeLeaves {
                 self.leaf_coord.push(coord);
             }
             self.sorted.gather(binning, &morton.order, parallel);
-            self.sorted.bound_leaves();
+            self.sorted.bound_leaves(binning, |leaf| (self.leaf_coord[leaf], 1));
             self.leaf = Vec::new();
             return;
         }
@@ -288,7 +288,7 @@ impl OctreeLeaves {
             self.leaf_coord[*leaf as usize] = coord;
         }
         self.sorted.sort(binning, &self.leaf, leaves, parallel);
-        self.sorted.bound_leaves();
+        self.sorted.bound_leaves(binning, |leaf| (self.leaf_coord[leaf], 1));
     }
 
     /// Tree nodes, leaf starts and leaf coordinates: the part that follows space.
@@ -316,7 +316,11 @@ impl LeafSet for OctreeLeaves {
     ) -> ControlFlow<()> {
         let coord = self.leaf_coord[leaf];
         let path = self.tree.find(coord).expect("every numbered leaf is in the tree");
+        let cutoff = binning.squared_limit().sqrt();
         for &d in &binning.half_stencil {
+            if self.sorted.beyond(leaf, d, cutoff) {
+                continue;
+            }
             if let Some((slot, shift)) = self.tree.neighbor_slot(binning, &path, coord, d) {
                 let entry = self.tree.entry(slot);
                 if entry != EMPTY {

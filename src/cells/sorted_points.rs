@@ -30,6 +30,12 @@ pub(crate) struct SortedPoints {
     pub bounds: Vec<Bounds>,
     /// Each leaf's largest reach radius, when `rho` and `bounds` are filled.
     pub leaf_rho: Vec<f64>,
+    /// Each leaf's points' distances to the faces of its cell, [low x, y, z, high x, y, z]
+    /// (plane distances, 0 for a point a hair outside): a neighbour cell across faces that
+    /// every point is farther from than the cutoff is not even looked up. Empty where the
+    /// search reaches beyond the adjacent cells.
+    pub margins: Vec<[f64; 6]>,
+    orthogonal: bool,
     /// An absolute margin the box test adds to every limit: far above the rounding of the
     /// distances (1e-9 of the largest coordinate), so that no pair within the cutoff is lost.
     pub slack: f64,
@@ -124,12 +130,17 @@ impl SortedPoints {
         }
     }
 
-    /// Fills `bounds` (and `leaf_rho` when the points have reach radii) from the sorted
-    /// columns and `start`.
-    pub fn bound_leaves(&mut self) {
+    /// Fills `bounds`, `leaf_rho` when the points have reach radii, and `margins`, from the
+    /// sorted columns and `start`; `cell(leaf)` is the leaf's cell coordinate and its width
+    /// in leaves of the binning (2^level for leaves at several levels).
+    pub fn bound_leaves(&mut self, binning: &Binning, cell: impl Fn(usize) -> ([u32; 3], u32)) {
         let leaves = self.start.len() - 1;
+        let basis = binning.basis();
+        let with_margins = binning.reach == [1; 3];
         self.bounds.clear();
         self.leaf_rho.clear();
+        self.margins.clear();
+        self.orthogonal = basis.orthogonal;
         let mut largest = 0.0f64;
         for leaf in 0..leaves {
             let run = self.range(leaf);
@@ -143,10 +154,59 @@ impl SortedPoints {
             }
             self.bounds.push(b);
             if !self.rho.is_empty() {
-                self.leaf_rho.push(self.rho[run].iter().fold(0.0f64, |m, &r| m.max(r)));
+                self.leaf_rho.push(self.rho[run.clone()].iter().fold(0.0f64, |m, &r| m.max(r)));
+            }
+            if with_margins {
+                let (coord, width) = cell(leaf);
+                let mut faces = [[0.0; 2]; 3];
+                for (k, face) in faces.iter_mut().enumerate() {
+                    let w = binning.leaf_width[k] * width as f64;
+                    let mut high = binning.origin[k] + (coord[k] + 1) as f64 * w;
+                    if basis.periodic[k] {
+                        // The last merged leaf of a period may be narrower.
+                        high = high.min(basis.face_distance[k]);
+                    }
+                    *face = [binning.origin[k] + coord[k] as f64 * w, high];
+                }
+                // Each point's distance from the planes s_k = 0: its coordinates in a diagonal
+                // box (the box bounds then serve), s_k times the face distance otherwise.
+                let (mut low, mut high) = (b.lo, b.hi);
+                if !basis.axis_aligned {
+                    (low, high) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+                    for s in run {
+                        let f = basis.fractional(self.point(s));
+                        for k in 0..3 {
+                            let t = f[k] * basis.face_distance[k];
+                            (low[k], high[k]) = (low[k].min(t), high[k].max(t));
+                        }
+                    }
+                }
+                let m = [0, 1, 2].map(|k| (low[k] - faces[k][0]).max(0.0));
+                let n = [0, 1, 2].map(|k| (faces[k][1] - high[k]).max(0.0));
+                self.margins.push([m[0], m[1], m[2], n[0], n[1], n[2]]);
             }
         }
         self.slack = 1e-9 * largest;
+    }
+
+    /// Whether no point of the same-size cell one step in direction `d` (components -1, 0, 1)
+    /// can lie within `reach` of any point of `leaf`: its points' distances to the faces
+    /// crossed, added in squares in an orthorhombic box, the largest of them otherwise (a cell
+    /// beyond several faces lies beyond each).
+    #[inline(always)]
+    pub fn beyond(&self, leaf: usize, d: [i32; 3], reach: f64) -> bool {
+        let Some(m) = self.margins.get(leaf) else { return false };
+        let gap = |k: usize| match d[k] {
+            1 => m[3 + k],
+            -1 => m[k],
+            _ => 0.0,
+        };
+        let limit = reach + self.slack;
+        if self.orthogonal {
+            gap(0) * gap(0) + gap(1) * gap(1) + gap(2) * gap(2) > limit * limit
+        } else {
+            gap(0).max(gap(1)).max(gap(2)) > limit
+        }
     }
 
     #[inline(always)]
@@ -169,6 +229,7 @@ impl SortedPoints {
             + vec_bytes(&self.rho)
             + vec_bytes(&self.bounds)
             + vec_bytes(&self.leaf_rho)
+            + vec_bytes(&self.margins)
     }
 }
 

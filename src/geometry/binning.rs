@@ -98,6 +98,9 @@ pub(crate) struct Binning {
     /// The width of a leaf along each axis, in the units distances take: a displacement of
     /// length r moves a point by at most r / leaf_width[k] leaves along axis k.
     pub leaf_width: [f64; 3],
+    /// Where leaf 0 begins along each axis, as a distance from the plane s_k = 0 (the lowest
+    /// point on open axes, 0 on periodic ones): leaf c spans origin + [c, c + 1) leaf_width.
+    pub origin: [f64; 3],
 }
 
 impl Binning {
@@ -232,6 +235,7 @@ impl Binning {
         // Fractional coordinates move by at most r / face_distance (1 on open axes).
         self.leaf_width =
             [0, 1, 2].map(|k| if periodic[k] { basis.face_distance[k] / dims[k] as f64 } else { leaf_side });
+        self.origin = [0, 1, 2].map(|k| if periodic[k] { 0.0 } else { lowest[k] });
         self.cutoff2 = cutoff * cutoff;
         self.inclusive = inclusive;
         self.basis = Some(basis);

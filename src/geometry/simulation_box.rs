@@ -101,6 +101,12 @@ pub(crate) struct Basis {
     /// Distance between opposite faces along each axis (1 on open axes).
     pub face_distance: [f64; 3],
     pub periodic: [bool; 3],
+    /// Whether the rows are exactly orthogonal (an orthorhombic box): distances to the faces
+    /// of a cell then add in squares.
+    pub orthogonal: bool,
+    /// Whether each row points along its own Cartesian axis (a diagonal box): the distance of
+    /// a point from the plane s_k = 0 is then its coordinate x_k.
+    pub axis_aligned: bool,
 }
 
 impl Basis {
@@ -150,7 +156,10 @@ impl Basis {
                 *h = 1.0 / robust_norm([column[0], column[1], column[2]]);
             }
         }
-        Ok(Basis { rows: basis, inverse, face_distance, periodic })
+        let dot = |a: usize, b: usize| (0..3).map(|c| basis[a][c] * basis[b][c]).sum::<f64>();
+        let orthogonal = dot(0, 1) == 0.0 && dot(0, 2) == 0.0 && dot(1, 2) == 0.0;
+        let axis_aligned = (0..3).all(|r| basis[r][r] > 0.0 && (0..3).all(|c| c == r || basis[r][c] == 0.0));
+        Ok(Basis { rows: basis, inverse, face_distance, periodic, orthogonal, axis_aligned })
     }
 
     /// The coordinate scale of a system: the largest |coordinate| of the points and of the
