@@ -15,6 +15,7 @@ use crate::geometry::simulation_box::{Basis, SimulationBox};
 use crate::memory::vec_bytes;
 use crate::options::{
     Algorithm, Options, Traversal, AUTO_BRUTE_FORCE_WORK, AUTO_GRID_CELLS_PER_POINT, AUTO_LEVELS_POINTS,
+    AUTO_OCTREE_MERGED,
 };
 use crate::output::ghosts::validate_ghosts;
 use crate::output::list::{Destination, NeighborList, PairBuffers, Wanted};
@@ -164,13 +165,15 @@ impl DirectSearch {
         if brute_force {
             return Ok(Form::BruteForce);
         }
+        let mut merged = 0;
         if options.traversal == Traversal::LeafPairs {
             // Leaves holding too few points merge into larger ones (a gas); the octree is then
             // built from this sort.
-            let (morton, binning) = (&mut self.morton, &mut self.binning);
+            let (morton, binning, merged) = (&mut self.morton, &mut self.binning, &mut merged);
             self.parallel.install(threads, || {
                 morton.sort(&binning.coords, binning.dims, threads > 1);
                 let levels = if binning.reach == [1; 3] { morton.sparse_levels() } else { 0 };
+                *merged = levels;
                 if levels > 0 {
                     // Within a merged leaf, points keep their input order (owned points
                     // before ghosts, as the leaf loop needs).
@@ -181,7 +184,7 @@ impl DirectSearch {
         }
         let cells = match options.algorithm {
             Algorithm::Grid => Cells::Grid(grid_cells(&self.binning)?),
-            Algorithm::Auto => auto_cells(&self.binning),
+            Algorithm::Auto => auto_cells(&self.binning, merged),
             _ => Cells::Octree,
         };
         Ok(match options.traversal {
@@ -349,12 +352,12 @@ fn auto_brute_force(binning: &Binning) -> bool {
     n * n * images <= AUTO_BRUTE_FORCE_WORK
 }
 
-/// The second rule of [`Algorithm::Auto`]: the dense grid when its cells are few per point,
-/// else the octree.
-fn auto_cells(binning: &Binning) -> Cells {
+/// The second rule of [`Algorithm::Auto`]: the dense grid when its cells are few per point
+/// and the leaves merged by fewer than `AUTO_OCTREE_MERGED` levels, else the octree.
+fn auto_cells(binning: &Binning, merged: usize) -> Cells {
     let n = binning.wrapped.len() as f64;
     match grid_cells(binning) {
-        Ok(cells) if cells as f64 <= AUTO_GRID_CELLS_PER_POINT * n => Cells::Grid(cells),
+        Ok(cells) if cells as f64 <= AUTO_GRID_CELLS_PER_POINT * n && merged < AUTO_OCTREE_MERGED => Cells::Grid(cells),
         _ => Cells::Octree,
     }
 }

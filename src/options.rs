@@ -23,8 +23,11 @@ pub enum Algorithm {
     /// 2. GRID when the dense grid has at most 8 cells per point (a dense or moderately dilute
     ///    system: the grid's flat indexing is the cheapest neighbour finding, and its 4-byte
     ///    cells take at most 32 bytes per point, less than the search's sorted copy of the
-    ///    points; measured in docs/benchmarks.md: a gas of 6 cells per point, 3.1 ms on the
-    ///    grid against 5.0 on the octree; a droplet of 84 cells per point, 19 ms against 10);
+    ///    points; measured in docs/benchmarks.md: a droplet of 84 cells per point, 19 ms on the
+    ///    grid against 10 on the octree), unless the leaves merged by two levels (a gas: leaves
+    ///    4 cutoffs wide, where the octree's leaf boxes skip most neighbours; measured with
+    ///    scripts/quick_ratios.py: a 100,000 gas, 28.5 ms on the octree against 35.3 on the
+    ///    grid; the open floor, merged by one level, 15.0 against 14.0);
     /// 3. OCTREE otherwise (sparse, clustered or huge boxes: memory follows the points).
     ///
     /// The traversal is the one asked for. [`NeighborList::algorithm`](crate::NeighborList::algorithm)
@@ -46,6 +49,8 @@ pub(crate) const AUTO_BRUTE_FORCE_WORK: f64 = 4096.0;
 pub(crate) const AUTO_LEVELS_POINTS: usize = 64;
 /// Rule 2 of [`Algorithm::Auto`]: the grid when it has at most this many cells per point.
 pub(crate) const AUTO_GRID_CELLS_PER_POINT: f64 = 8.0;
+/// Rule 2 of [`Algorithm::Auto`]: the octree when the leaves merged by this many levels.
+pub(crate) const AUTO_OCTREE_MERGED: usize = 2;
 
 /// How the octree and the grid walk their cells.
 ///

@@ -83,6 +83,24 @@ fn the_grid_refuses_a_huge_sparse_box_and_the_octree_does_not() {
     }
 }
 
+/// AUTO's rule 2 (`Algorithm::Auto`): the grid for a dense liquid, the octree for a gas whose
+/// leaves merge by two levels, both with the brute force's pairs.
+#[test]
+fn auto_takes_the_grid_for_a_liquid_and_the_octree_for_a_gas() {
+    let mut state = 11u64;
+    let mut random = move || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for (n, side, want) in [(2000, 12.0, Algorithm::Grid), (2000, 100.0, Algorithm::Octree)] {
+        let points: Vec<[f64; 3]> = (0..n).map(|_| [side * random(), side * random(), side * random()]).collect();
+        let simbox = SimulationBox::cubic(side);
+        let list = neighbor_list(&points, &simbox, &Options::new(2.5)).unwrap();
+        assert_eq!(list.algorithm(), want, "{n} points in a box of side {side}");
+        assert_eq!(list.len(), naive_pairs(&points, &simbox, 2.5, false).len(), "side {side}");
+    }
+}
+
 #[test]
 fn zero_one_and_two_points() {
     let boxes = [SimulationBox::open(), SimulationBox::cubic(3.0), SimulationBox::cubic(0.7)];
