@@ -44,6 +44,11 @@ step "crates: cargo package of octocell, octocell-c and octocell-cli, without a 
 # library and the C ABI are then built from their packages. The tool's package is not built
 # here: that is a debug build of chemfiles' C++ core (7.5 minutes), done by hand. Offline: the
 # steps above fetched every dependency, and the registry's index is one more thing to fail.
+# Cargo verifies octocell-c against octocell unpacked from a temporary registry into
+# $CARGO_HOME/registry/src, and reuses an unpacked copy of the same version left there by an
+# earlier run: a cached home then builds octocell-c against an old octocell. Both go first.
+rm -rf target/package "${CARGO_HOME:-$HOME/.cargo}"/registry/src/*/octocell-[0-9]* \
+    "${CARGO_HOME:-$HOME/.cargo}"/registry/src/*/octocell-c-[0-9]*
 if ! packaged=$(cargo package --offline --allow-dirty --no-verify -p octocell -p octocell-c -p octocell-cli 2>&1) \
     || echo "$packaged" | grep -q "^warning"; then
     echo "$packaged"; exit 1
