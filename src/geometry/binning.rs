@@ -46,7 +46,7 @@ pub(crate) fn floor(x: f64) -> f64 {
 
 /// The wrapped position, leaf coordinates and image of one point, or the periods it lies from
 /// the box when that is more than `MAX_IMAGE`.
-#[inline]
+#[inline(always)]
 fn bin_point(p: &[f64; 3], basis: &Basis, dims: [u32; 3], lowest: [f64; 3], leaf_side: f64) -> Result<Binned, f64> {
     let mut s = basis.fractional(*p);
     let mut image = [0i32; 3];
