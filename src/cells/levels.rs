@@ -272,8 +272,9 @@ impl LevelLeaves {
 
     /// The leaf of the level-`level` cell at offset `d` from the cell `coord` of that level,
     /// whose path (from `level` up) is `path`, with the leaf-level shift: Algorithm 2 at that
-    /// depth inside the cube, a walk from the root for periodic wraps.
-    #[inline]
+    /// depth inside the cube, a walk from the root for periodic wraps. Inlined, as
+    /// `Octree::neighbor_slot`: its Option would come back through the stack.
+    #[inline(always)]
     fn neighbor(
         &self,
         binning: &Binning,

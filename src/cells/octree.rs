@@ -151,7 +151,7 @@ impl Octree {
     /// Algorithm 2 at the depth of the cells of `level`: the slot of the same-size neighbour
     /// of the cell whose path (from `level` up) is `path`, or None outside the cube or in an
     /// absent subtree. The climb and the descent are those of the leaves, over the levels above.
-    #[inline]
+    #[inline(always)]
     pub fn adjacent_at(&self, path: &LeafPath, d: [i32; 3], level: usize) -> Option<(u32, u8)> {
         let pp = 8 * direction_block(d).expect("a direction, not (0, 0, 0)");
         let nodes = &self.nodes;
