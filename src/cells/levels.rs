@@ -102,26 +102,34 @@ impl LevelPlan {
     /// `LEAF_COST` per occupied leaf and 14 per pair of points sharing one, summed over the
     /// points at their levels. `keys` are the leaf keys of the points in Morton `order`.
     pub fn sparse_levels(&self, order: &[u32], keys: &[u64], reach: &[f64]) -> usize {
-        let mut best = (f64::INFINITY, 0);
-        for j in 0..=MAX_MERGED.min(self.levels - 1) {
-            // Within one level, the points in Morton order meet each cell in one run.
-            let mut previous = vec![u64::MAX; self.levels];
-            let mut run = vec![0u64; self.levels];
-            let (mut leaves, mut squares) = (0u64, 0u64);
-            for (&i, &key) in order.iter().zip(keys) {
-                let l = self.level_of(reach[i as usize]) as usize;
+        const MERGES: usize = MAX_MERGED + 1;
+        let merges = MERGES.min(self.levels);
+        // The levels in input order first: one pass in order, then one byte per point read at
+        // random, not a reach radius (and its level's loop) per point and merge.
+        let level: Vec<u8> = reach.iter().map(|&r| self.level_of(r)).collect();
+        // Within one level, the points in Morton order meet each cell in one run: per level
+        // and merge, the last cell met and its points so far.
+        let mut previous = [[u64::MAX; MERGES]; MAX_LEVELS];
+        let mut run = [[0u64; MERGES]; MAX_LEVELS];
+        let (mut leaves, mut squares) = ([0u64; MERGES], [0u64; MERGES]);
+        for (&i, &key) in order.iter().zip(keys) {
+            let l = level[i as usize] as usize;
+            for j in 0..merges {
                 let cell = key >> (3 * l.max(j));
-                if cell == previous[l] {
-                    run[l] += 1;
+                if cell == previous[l][j] {
+                    run[l][j] += 1;
                 } else {
-                    squares += run[l] * run[l];
-                    leaves += 1;
-                    run[l] = 1;
-                    previous[l] = cell;
+                    squares[j] += run[l][j] * run[l][j];
+                    leaves[j] += 1;
+                    run[l][j] = 1;
+                    previous[l][j] = cell;
                 }
             }
-            squares += run.iter().map(|r| r * r).sum::<u64>();
-            let cost = LEAF_COST * leaves as f64 + 14.0 * squares as f64;
+        }
+        let mut best = (f64::INFINITY, 0);
+        for j in 0..merges {
+            squares[j] += run.iter().map(|r| r[j] * r[j]).sum::<u64>();
+            let cost = LEAF_COST * leaves[j] as f64 + 14.0 * squares[j] as f64;
             if cost < best.0 {
                 best = (cost, j);
             }
