@@ -23,6 +23,7 @@ use crate::output::pair_rule::PairRule;
 use crate::output::parallel::{leaf_chunks, thread_count, Parallel, LEAF_CHUNKS, PARALLEL_POINTS};
 use crate::search::brute_force::search_all_pairs;
 use crate::search::leaf_pairs::{search_leaves, Neighborhood};
+use crate::search::owned_points;
 use crate::search::per_particle::search_per_particle;
 use std::ops::{ControlFlow, Range};
 
@@ -170,15 +171,16 @@ impl DirectSearch {
             // Leaves holding too few points merge into larger ones (a gas); the octree is then
             // built from this sort.
             let (morton, binning, merged) = (&mut self.morton, &mut self.binning, &mut merged);
+            let owned = owned_points(binning.wrapped.len(), options.ghosts);
             self.parallel.install(threads, || {
                 morton.sort(&binning.coords, binning.dims, threads > 1);
                 let levels = if binning.reach == [1; 3] { morton.sparse_levels() } else { 0 };
                 *merged = levels;
                 if levels > 0 {
-                    // Within a merged leaf, points keep their input order (owned points
-                    // before ghosts, as the leaf loop needs).
+                    // Within a merged leaf, owned points come before ghosts, as the leaf
+                    // loop needs.
                     binning.coarsen(levels);
-                    morton.coarsen(levels, binning.dims);
+                    morton.coarsen(levels, binning.dims, owned);
                 }
             });
         }
@@ -215,6 +217,7 @@ impl DirectSearch {
         cutoffs.reach_radii(&mut self.reach);
         let mut plan = LevelPlan::new(&self.reach, &basis)?;
         let (binning, morton, reach) = (&mut self.binning, &mut self.morton, &self.reach);
+        let owned = owned_points(points.len(), options.ghosts);
         let mut binned = false;
         self.parallel.install(threads, || {
             let tile = 1 << (plan.levels - 1);
@@ -228,7 +231,7 @@ impl DirectSearch {
             if merged > 0 {
                 plan = plan.merge(merged);
                 binning.coarsen(merged);
-                morton.coarsen(merged, binning.dims);
+                morton.coarsen(merged, binning.dims, owned);
             }
         });
         if !binned || !self.morton.whole_keys() {
@@ -258,7 +261,8 @@ impl DirectSearch {
             Form::LeafPairs(Cells::Levels) => {
                 let plan = self.plan.expect("prepare planned the levels");
                 let (levels, morton, reach) = (&mut self.levels, &self.morton, &self.reach);
-                self.parallel.install(threads, || levels.build(b, morton, plan, reach, threads > 1));
+                let owned = rule.owned;
+                self.parallel.install(threads, || levels.build(b, morton, plan, reach, owned, threads > 1));
                 leaf_pairs(b, &self.levels, rule, threads, &mut self.neighborhoods, &mut self.parallel, out)
             }
             Form::PerParticle(Cells::Levels) => unreachable!("levels are planned for leaf pairs only"),

@@ -20,7 +20,7 @@
 //! On periodic axes the leaf counts are multiples of 2^(levels - 1), so that the cells of every
 //! level tile the period exactly.
 
-use crate::cells::morton::{MortonSort, LEAF_COST};
+use crate::cells::morton::{owned_first, MortonSort, LEAF_COST};
 use crate::cells::octree::{cube_depth, within_cube_step_in, LeafPath, Octree};
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::cells::EMPTY;
@@ -177,14 +177,23 @@ pub(crate) struct LevelLeaves {
     level: Vec<u8>,
     order: Vec<u32>,
     keys: Vec<u64>,
+    spare: Vec<u32>,
 }
 
 impl LevelLeaves {
     /// Algorithm 1 at several depths: the points of `morton` (sorted by leaf for this binning,
-    /// whole keys) regrouped by level, each level's runs of cells made leaves (their points in
-    /// input order), and each leaf inserted at its depth. `reach` holds each point's reach
-    /// radius.
-    pub fn build(&mut self, binning: &Binning, morton: &MortonSort, plan: LevelPlan, reach: &[f64], parallel: bool) {
+    /// whole keys) regrouped by level, each level's runs of cells made leaves (their owned
+    /// points first), and each leaf inserted at its depth. `reach` holds each point's reach
+    /// radius; points from `owned` up are ghosts.
+    pub fn build(
+        &mut self,
+        binning: &Binning,
+        morton: &MortonSort,
+        plan: LevelPlan,
+        reach: &[f64],
+        owned: u32,
+        parallel: bool,
+    ) {
         debug_assert!(morton.whole_keys());
         let n = binning.coords.len();
         let levels = plan.levels;
@@ -253,11 +262,14 @@ impl LevelLeaves {
         }
         start.push(n as u32);
         self.node_leaf.resize(self.tree.node_count(), EMPTY);
-        // A leaf above level 0 spans several leaf keys: its points back in input order, so
-        // that owned points come before ghosts (the leaf loop relies on it).
-        for leaf in 0..self.leaf_level.len() {
-            if self.leaf_level[leaf] > 0 {
-                self.order[start[leaf] as usize..start[leaf + 1] as usize].sort_unstable();
+        // A leaf above level 0 spans several leaf keys, each with its owned points first: the
+        // whole leaf's owned points moved before its ghosts (the leaf loop relies on it).
+        if (owned as usize) < n {
+            for leaf in 0..self.leaf_level.len() {
+                if self.leaf_level[leaf] > 0 {
+                    let run = &mut self.order[start[leaf] as usize..start[leaf + 1] as usize];
+                    owned_first(run, owned, &mut self.spare);
+                }
             }
         }
         self.sorted.gather(binning, &self.order, parallel);

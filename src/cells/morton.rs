@@ -50,6 +50,24 @@ struct Slots(*mut u64, *mut u32);
 #[allow(unsafe_code)]
 unsafe impl Sync for Slots {}
 
+/// Moves the indices of `run` below `owned` before the others, each part in its order; `spare`
+/// is scratch.
+pub(crate) fn owned_first(run: &mut [u32], owned: u32, spare: &mut Vec<u32>) {
+    if run.is_sorted_by_key(|&i| i >= owned) {
+        return;
+    }
+    spare.clear();
+    spare.extend(run.iter().filter(|&&i| i >= owned));
+    let mut next = 0;
+    for k in 0..run.len() {
+        if run[k] < owned {
+            run[next] = run[k];
+            next += 1;
+        }
+    }
+    run[next..].copy_from_slice(spare);
+}
+
 /// Scratch of the sort, kept from call to call.
 #[derive(Debug, Default)]
 pub(crate) struct MortonSort {
@@ -145,20 +163,27 @@ impl MortonSort {
     /// The sort of the same points after `Binning::coarsen(levels)` (leaf coordinates shifted
     /// right by `levels`, `dims` the new leaf counts), without sorting again: a coarse key is
     /// the fine key shifted by three bits a level, so the order stays sorted. Within each
-    /// coarse leaf the points go back to input order, as a fresh stable sort would give.
-    pub fn coarsen(&mut self, levels: usize, dims: [u32; 3]) {
+    /// coarse leaf the points stay in the fine leaves' order, each fine leaf in input order;
+    /// with ghosts (indices from `owned` up) the leaf's owned points are moved before its
+    /// ghosts, each part keeping that order, as the leaf loop needs. (Putting each coarse leaf
+    /// back in input order cost a tenth of a sparse gas's search: a sort of a few points
+    /// mispredicts most of its branches.)
+    pub fn coarsen(&mut self, levels: usize, dims: [u32; 3], owned: u32) {
         debug_assert!(self.whole_keys() && levels < self.depth);
-        for key in &mut self.keys {
-            *key >>= 3 * levels;
-        }
         let depth = cube_depth(dims);
         debug_assert_eq!(depth, self.depth - levels);
         self.depth = depth;
+        for key in &mut self.keys {
+            *key >>= 3 * levels;
+        }
+        if owned as usize >= self.order.len() {
+            return;
+        }
         let mut start = 0;
         while start < self.keys.len() {
             let key = self.keys[start];
             let end = start + self.keys[start..].iter().take_while(|&&k| k == key).count();
-            self.order[start..end].sort_unstable();
+            owned_first(&mut self.order[start..end], owned, &mut self.spare_order);
             start = end;
         }
     }
@@ -344,14 +369,27 @@ mod tests {
             [(1, [5, 3, 9], 1), (3000, [37, 8, 100], 2), (9000, [64, 64, 64], 1), (5000, [9, 4, 3], 3)]
         {
             let coords: Vec<[u32; 3]> = (0..n).map(|_| dims.map(|d| random() % d)).collect();
-            let mut sort = MortonSort::default();
-            sort.sort(&coords, dims, false);
             let coarse: Vec<[u32; 3]> = coords.iter().map(|c| c.map(|v| v >> levels)).collect();
             let coarse_dims = dims.map(|d| d.div_ceil(1 << levels));
-            sort.coarsen(levels, coarse_dims);
             let mut fresh = MortonSort::default();
             fresh.sort(&coarse, coarse_dims, false);
-            assert_eq!((sort.order, sort.keys, sort.depth), (fresh.order, fresh.keys, fresh.depth), "n {n}");
+            // Without ghosts, then with the last third of the points ghosts.
+            for owned in [u32::MAX, (2 * n / 3) as u32] {
+                let mut sort = MortonSort::default();
+                sort.sort(&coords, dims, false);
+                let fine = sort.order.clone();
+                sort.coarsen(levels, coarse_dims, owned);
+                assert_eq!((&sort.keys, sort.depth), (&fresh.keys, fresh.depth), "n {n}");
+                // Each coarse leaf: its owned points, then its ghosts, each in the fine order.
+                let mut start = 0;
+                while start < n {
+                    let end = start + sort.keys[start..].iter().take_while(|&&k| k == sort.keys[start]).count();
+                    let (mut want, ghosts): (Vec<u32>, Vec<u32>) = fine[start..end].iter().partition(|&&i| i < owned);
+                    want.extend(ghosts);
+                    assert_eq!(sort.order[start..end], want[..], "n {n}, owned {owned}, leaf from {start}");
+                    start = end;
+                }
+            }
         }
     }
 }
