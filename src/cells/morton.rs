@@ -169,9 +169,10 @@ impl MortonSort {
     /// back in input order cost a tenth of a sparse gas's search: a sort of a few points
     /// mispredicts most of its branches.)
     pub fn coarsen(&mut self, levels: usize, dims: [u32; 3], owned: u32) {
-        debug_assert!(self.whole_keys() && levels < self.depth);
+        debug_assert!(self.whole_keys());
         let depth = cube_depth(dims);
-        debug_assert_eq!(depth, self.depth - levels);
+        // A cube has one level at least (the levels path may merge a cube of two leaves).
+        debug_assert_eq!(depth, self.depth.saturating_sub(levels).max(1));
         self.depth = depth;
         for key in &mut self.keys {
             *key >>= 3 * levels;
