@@ -68,9 +68,10 @@ pub(crate) struct DirectSearch {
     morton: MortonSort,
     octree: OctreeLeaves,
     /// Leaves at several levels: the plan of the last `prepare` that chose them, each point's
-    /// reach radius, and the tree.
+    /// reach radius and level in it, and the tree.
     plan: Option<LevelPlan>,
     reach: Vec<f64>,
+    point_level: Vec<u8>,
     levels: LevelLeaves,
     grid: Grid,
     tree_chains: Octree,
@@ -216,7 +217,8 @@ impl DirectSearch {
         let basis = Basis::new(simbox).ok()?;
         cutoffs.reach_radii(&mut self.reach);
         let mut plan = LevelPlan::new(&self.reach, &basis)?;
-        let (binning, morton, reach) = (&mut self.binning, &mut self.morton, &self.reach);
+        plan.levels_of(&self.reach, &mut self.point_level);
+        let (binning, morton, level) = (&mut self.binning, &mut self.morton, &mut self.point_level);
         let owned = owned_points(points.len(), options.ghosts);
         let mut binned = false;
         self.parallel.install(threads, || {
@@ -227,9 +229,9 @@ impl DirectSearch {
             }
             morton.sort(&binning.coords, binning.dims, threads > 1);
             // Leaves too sparse to pay for their lookups merge, as in the one-level octree.
-            let merged = if morton.whole_keys() { plan.sparse_levels(&morton.order, morton.keys(), reach) } else { 0 };
+            let merged = if morton.whole_keys() { plan.sparse_levels(&morton.order, morton.keys(), level) } else { 0 };
             if merged > 0 {
-                plan = plan.merge(merged);
+                plan = plan.merge(merged, level);
                 binning.coarsen(merged);
                 morton.coarsen(merged, binning.dims, owned);
             }
@@ -260,9 +262,9 @@ impl DirectSearch {
             Form::BruteForce => (search_all_pairs(b, &mut rule.sink(out)), 0),
             Form::LeafPairs(Cells::Levels) => {
                 let plan = self.plan.expect("prepare planned the levels");
-                let (levels, morton, reach) = (&mut self.levels, &self.morton, &self.reach);
+                let (levels, morton, reach, level) = (&mut self.levels, &self.morton, &self.reach, &self.point_level);
                 let owned = rule.owned;
-                self.parallel.install(threads, || levels.build(b, morton, plan, reach, owned, threads > 1));
+                self.parallel.install(threads, || levels.build(b, morton, plan, reach, level, owned, threads > 1));
                 leaf_pairs(b, &self.levels, rule, threads, &mut self.neighborhoods, &mut self.parallel, out)
             }
             Form::PerParticle(Cells::Levels) => unreachable!("levels are planned for leaf pairs only"),
@@ -296,9 +298,13 @@ impl DirectSearch {
                 (self.octree.cell_bytes(), self.octree.search_bytes() + self.morton.bytes())
             }
             Form::LeafPairs(Cells::Grid(_)) => (self.grid.cell_bytes(), self.grid.search_bytes() + self.morton.bytes()),
-            Form::LeafPairs(Cells::Levels) => {
-                (self.levels.cell_bytes(), self.levels.search_bytes() + self.morton.bytes() + vec_bytes(&self.reach))
-            }
+            Form::LeafPairs(Cells::Levels) => (
+                self.levels.cell_bytes(),
+                self.levels.search_bytes()
+                    + self.morton.bytes()
+                    + vec_bytes(&self.reach)
+                    + vec_bytes(&self.point_level),
+            ),
             Form::PerParticle(Cells::Octree | Cells::Levels) => {
                 let cells = self.tree_chains.bytes();
                 (cells, cells + vec_bytes(&self.next))

@@ -100,13 +100,11 @@ impl LevelPlan {
     /// How many of the finest levels to merge (0 to `MAX_MERGED`) where leaves would hold too
     /// few points: the cost model of the one-level octree's merge (`MortonSort::sparse_levels`),
     /// `LEAF_COST` per occupied leaf and 14 per pair of points sharing one, summed over the
-    /// points at their levels. `keys` are the leaf keys of the points in Morton `order`.
-    pub fn sparse_levels(&self, order: &[u32], keys: &[u64], reach: &[f64]) -> usize {
+    /// points at their levels. `keys` are the leaf keys of the points in Morton `order`,
+    /// `level` the points' levels (`levels_of`).
+    pub fn sparse_levels(&self, order: &[u32], keys: &[u64], level: &[u8]) -> usize {
         const MERGES: usize = MAX_MERGED + 1;
         let merges = MERGES.min(self.levels);
-        // The levels in input order first: one pass in order, then one byte per point read at
-        // random, not a reach radius (and its level's loop) per point and merge.
-        let level: Vec<u8> = reach.iter().map(|&r| self.level_of(r)).collect();
         // Within one level, the points in Morton order meet each cell in one run: per level
         // and merge, the last cell met and its points so far.
         let mut previous = [[u64::MAX; MERGES]; MAX_LEVELS];
@@ -137,9 +135,20 @@ impl LevelPlan {
         best.1
     }
 
-    /// The plan with its `merged` finest levels made one: cells twice as wide per level merged.
-    pub fn merge(self, merged: usize) -> LevelPlan {
+    /// The plan with its `merged` finest levels made one: cells twice as wide per level
+    /// merged. The points' `level` become theirs in the merged plan: `merged` lower, 0 at least.
+    pub fn merge(self, merged: usize, level: &mut [u8]) -> LevelPlan {
+        for l in level {
+            *l = l.saturating_sub(merged as u8);
+        }
         LevelPlan { leaf_cutoff: self.leaf_cutoff * (1u64 << merged) as f64, levels: self.levels - merged }
+    }
+
+    /// The level of each point of reach radius `reach`, into `level`: computed once, in input
+    /// order, and read at random as one byte per point.
+    pub fn levels_of(&self, reach: &[f64], level: &mut Vec<u8>) {
+        level.clear();
+        level.extend(reach.iter().map(|&r| self.level_of(r)));
     }
 
     /// The level of a point of reach radius `rho`: the finest whose cells are 2 rho wide.
@@ -173,8 +182,7 @@ pub(crate) struct LevelLeaves {
     /// The largest reach radius of the points of each level.
     largest: Vec<f64>,
     sorted: SortedPoints,
-    /// Scratch: each point's level, and the Morton order regrouped by level with its keys.
-    level: Vec<u8>,
+    /// Scratch: the Morton order regrouped by level, with its keys.
     order: Vec<u32>,
     keys: Vec<u64>,
     spare: Vec<u32>,
@@ -184,30 +192,31 @@ impl LevelLeaves {
     /// Algorithm 1 at several depths: the points of `morton` (sorted by leaf for this binning,
     /// whole keys) regrouped by level, each level's runs of cells made leaves (their owned
     /// points first), and each leaf inserted at its depth. `reach` holds each point's reach
-    /// radius; points from `owned` up are ghosts.
+    /// radius and `level` its level in `plan`; points from `owned` up are ghosts.
+    #[allow(clippy::too_many_arguments)]
     pub fn build(
         &mut self,
         binning: &Binning,
         morton: &MortonSort,
         plan: LevelPlan,
         reach: &[f64],
+        level: &[u8],
         owned: u32,
         parallel: bool,
     ) {
         debug_assert!(morton.whole_keys());
+        debug_assert!(level.iter().zip(reach).all(|(&l, &r)| l == plan.level_of(r)));
         let n = binning.coords.len();
         let levels = plan.levels;
-        self.level.clear();
-        self.level.extend(reach.iter().map(|&r| plan.level_of(r)));
         self.largest.clear();
         self.largest.resize(levels, 0.0);
-        for (&l, &r) in self.level.iter().zip(reach) {
+        for (&l, &r) in level.iter().zip(reach) {
             self.largest[l as usize] = self.largest[l as usize].max(r);
         }
         // A counting sort of the Morton order by level: stable, so each level stays in Morton
         // order, and a level-l cell's key is the leaf key without its 3l lowest bits.
         let mut count = vec![0usize; levels + 1];
-        for &l in &self.level {
+        for &l in level {
             count[l as usize + 1] += 1;
         }
         for l in 0..levels {
@@ -216,7 +225,7 @@ impl LevelLeaves {
         resize_exact(&mut self.order, n, 0);
         resize_exact(&mut self.keys, n, 0);
         for (&i, &key) in morton.order.iter().zip(morton.keys()) {
-            let slot = &mut count[self.level[i as usize] as usize];
+            let slot = &mut count[level[i as usize] as usize];
             self.order[*slot] = i;
             self.keys[*slot] = key;
             *slot += 1;
@@ -237,7 +246,7 @@ impl LevelLeaves {
         start.clear();
         let mut previous = None;
         for (slot, (&i, &key)) in self.order.iter().zip(&self.keys).enumerate() {
-            let l = self.level[i as usize];
+            let l = level[i as usize];
             let cell = (l, key >> (3 * l as u32));
             if previous == Some(cell) {
                 continue;
@@ -331,7 +340,6 @@ impl LevelLeaves {
     pub fn search_bytes(&self) -> usize {
         self.cell_bytes()
             + self.sorted.point_bytes()
-            + vec_bytes(&self.level)
             + vec_bytes(&self.order)
             + vec_bytes(&self.keys)
             + vec_bytes(&self.dims)
