@@ -20,7 +20,7 @@
 //! On periodic axes the leaf counts are multiples of 2^(levels - 1), so that the cells of every
 //! level tile the period exactly.
 
-use crate::cells::morton::{owned_first, MortonSort, LEAF_COST};
+use crate::cells::morton::{morton_coord, owned_first, MortonSort, LEAF_COST};
 use crate::cells::octree::{cube_depth, within_cube_step_in, LeafPath, Octree};
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::cells::EMPTY;
@@ -244,30 +244,35 @@ impl LevelLeaves {
         self.node_leaf.clear();
         let start = &mut self.sorted.start;
         start.clear();
-        let mut previous = None;
-        for (slot, (&i, &key)) in self.order.iter().zip(&self.keys).enumerate() {
-            let l = level[i as usize];
-            let cell = (l, key >> (3 * l as u32));
-            if previous == Some(cell) {
-                continue;
+        // Each level's points, `count[l - 1]..count[l]` after the scatter, in runs of cells.
+        let mut from = 0;
+        for l in 0..levels {
+            let to = count[l];
+            if to > from {
+                self.occupied.push(l as u8);
             }
-            previous = Some(cell);
-            if self.occupied.last() != Some(&l) {
-                self.occupied.push(l);
+            let mut previous = None;
+            for (slot, &key) in self.keys.iter().enumerate().take(to).skip(from) {
+                let cell = key >> (3 * l);
+                if previous == Some(cell) {
+                    continue;
+                }
+                previous = Some(cell);
+                let leaf = start.len() as u32;
+                start.push(slot as u32);
+                let coord = morton_coord(cell);
+                self.leaf_coord.push(coord);
+                self.leaf_level.push(l as u8);
+                let path = self.tree.insert_cell(coord.map(|c| c << l), l);
+                if l == 0 {
+                    self.tree.set_entry(path.slot(), leaf);
+                } else {
+                    let node = self.tree.entry((path.stack[l], path.index[l]));
+                    self.node_leaf.resize(self.tree.node_count(), EMPTY);
+                    self.node_leaf[node as usize] = leaf;
+                }
             }
-            let leaf = start.len() as u32;
-            start.push(slot as u32);
-            let coord = binning.coords[i as usize].map(|c| c >> l);
-            self.leaf_coord.push(coord);
-            self.leaf_level.push(l);
-            let path = self.tree.insert_cell(coord.map(|c| c << l), l as usize);
-            if l == 0 {
-                self.tree.set_entry(path.slot(), leaf);
-            } else {
-                let node = self.tree.entry((path.stack[l as usize], path.index[l as usize]));
-                self.node_leaf.resize(self.tree.node_count(), EMPTY);
-                self.node_leaf[node as usize] = leaf;
-            }
+            from = to;
         }
         start.push(n as u32);
         self.node_leaf.resize(self.tree.node_count(), EMPTY);

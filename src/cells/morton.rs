@@ -28,6 +28,25 @@ pub(crate) fn morton_key(c: [u32; 3]) -> u64 {
     spread(c[0]) | spread(c[1]) << 1 | spread(c[2]) << 2
 }
 
+/// Every third bit of `x` (from bit 0) gathered into 21 bits: the inverse of `spread`.
+#[inline(always)]
+fn compact(x: u64) -> u32 {
+    let mut x = x & 0x1249_2492_4924_9249;
+    x = (x | x >> 2) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x >> 4) & 0x100f_00f0_0f00_f00f;
+    x = (x | x >> 8) & 0x001f_0000_ff00_00ff;
+    x = (x | x >> 16) & 0x001f_0000_0000_ffff;
+    x = (x | x >> 32) & 0x1f_ffff;
+    x as u32
+}
+
+/// The leaf coordinates of a Morton key: a leaf's coordinates from its key, which the sort
+/// holds in order, rather than from its first point's, read at random.
+#[inline(always)]
+pub(crate) fn morton_coord(key: u64) -> [u32; 3] {
+    [compact(key), compact(key >> 1), compact(key >> 2)]
+}
+
 /// Digit width of the radix sort: 2^11 counters fit in L1, and 63-bit keys take 6 passes at
 /// most (a 2^7-leaf cube, 21 bits, takes 2).
 const DIGIT: u32 = 11;
@@ -333,6 +352,11 @@ mod tests {
         assert_eq!(morton_key([2, 0, 0]), 8);
         let top = (1 << 21) - 1;
         assert_eq!(morton_key([top, top, top]), (1u64 << 63) - 1);
+        let mut random = numbers(99);
+        for _ in 0..1000 {
+            let c = [random() & top, random() & top, random() & top];
+            assert_eq!(morton_coord(morton_key(c)), c);
+        }
         // Each level's three bits are the child position of that level.
         let c = [0b101, 0b011, 0b110];
         let key = morton_key(c);

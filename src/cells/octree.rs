@@ -7,7 +7,7 @@
 
 use crate::cells::adjacency::{adjacent_leaf, direction_block, MAX_DEPTH};
 use crate::cells::levels::CoarseCells;
-use crate::cells::morton::MortonSort;
+use crate::cells::morton::{morton_coord, MortonSort};
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::cells::EMPTY;
 use crate::geometry::binning::Binning;
@@ -250,7 +250,7 @@ impl OctreeLeaves {
             // Whole keys: a run of equal keys is one leaf, the runs already in Morton order.
             morton.leaf_starts(&mut self.sorted.start);
             for leaf in 0..self.sorted.start.len() - 1 {
-                let coord = binning.coords[morton.order[self.sorted.start[leaf] as usize] as usize];
+                let coord = morton_coord(morton.keys()[self.sorted.start[leaf] as usize]);
                 let slot = self.tree.insert(coord).slot();
                 self.tree.set_entry(slot, leaf as u32);
                 self.leaf_coord.push(coord);
