@@ -86,8 +86,9 @@ impl Neighborhood {
     }
 
     /// Appends the sorted points `run` seen through leaf-level `shift` (vector `v`). Unshifted
-    /// runs must all come before shifted ones.
-    #[inline]
+    /// runs must all come before shifted ones. Inlined into the leaf loop: called once per
+    /// neighbour, its call cost as much as a sparse leaf's copy.
+    #[inline(always)]
     fn extend(&mut self, sorted: &SortedPoints, run: Range<usize>, shift: [i32; 3], v: [f64; 3]) {
         let n = run.len();
         if n == 0 {
@@ -358,7 +359,10 @@ fn cull_neighbors<const REACH: bool>(
 ) {
     let bounds = &sorted.bounds[a];
     let reach = if REACH { sorted.leaf_rho[a] } else { cutoff };
-    neighbors.retain(|&(b, shift)| {
+    // Compacted by hand: `retain` called its test out of line, once per neighbour.
+    let mut kept = 0;
+    for k in 0..neighbors.len() {
+        let (b, shift) = neighbors[k];
         let (v, slack) = if shift == [0; 3] {
             ([0.0; 3], sorted.slack)
         } else {
@@ -366,8 +370,12 @@ fn cull_neighbors<const REACH: bool>(
             (v, sorted.slack + 1e-9 * v.iter().fold(0.0f64, |m, c| m.max(c.abs())))
         };
         let within = if REACH { reach + sorted.leaf_rho[b as usize] } else { reach } + slack;
-        bounds.gap2(&sorted.bounds[b as usize], v) <= within * within
-    });
+        if bounds.gap2(&sorted.bounds[b as usize], v) <= within * within {
+            neighbors[kept] = (b, shift);
+            kept += 1;
+        }
+    }
+    neighbors.truncate(kept);
 }
 
 /// Sorted point `si` against the gathered candidates in `run`: the unshifted ones, then those
