@@ -101,7 +101,7 @@ pub const MAX_DEPTH: usize = 32;
 /// Returns None when the neighbour would lie outside the root cube or in an empty subtree.
 ///
 /// `child(node, position)` returns the child node id or `None`.
-#[inline]
+#[inline(always)]
 pub fn adjacent_leaf(
     pp: usize,
     stack: &[u32],
