@@ -158,12 +158,52 @@ impl<'a> CutoffRule<'a> {
         }
     }
 
+    /// The points' radii or types in the order `order` (a leaf search's sorted points), for
+    /// [`keeps_sorted`](Self::keeps_sorted).
+    pub fn gather(&self, order: &[u32], out: &mut SortedCutoffs) {
+        out.radii.clear();
+        out.types.clear();
+        match self.kind {
+            Kind::Radii(radii) => out.radii.extend(order.iter().map(|&i| radii[i as usize])),
+            Kind::Types { types, .. } => out.types.extend(order.iter().map(|&i| types[i as usize])),
+        }
+    }
+
+    /// [`keeps`](Self::keeps) for the points at slots `si` and `sj` of the order `sorted` was
+    /// gathered in: the same test on the same values.
+    #[inline(always)]
+    pub fn keeps_sorted(&self, sorted: &SortedCutoffs, si: u32, sj: u32, d2: f64) -> bool {
+        let (si, sj) = (si as usize, sj as usize);
+        match self.kind {
+            Kind::Radii(_) => d2 <= pair_limit(sorted.radii[si] + sorted.radii[sj], self.plus, self.inclusive),
+            Kind::Types { n_types, .. } => {
+                d2 <= self.limits[sorted.types[si] as usize * n_types + sorted.types[sj] as usize]
+            }
+        }
+    }
+
     /// A copy of the cutoffs, kept with a Verlet build.
     pub fn values(&self) -> CutoffValues {
         match self.kind {
             Kind::Radii(radii) => CutoffValues::Radii(radii.to_vec()),
             Kind::Types { types, matrix, .. } => CutoffValues::Types { types: types.to_vec(), matrix: matrix.to_vec() },
         }
+    }
+}
+
+/// A rule's radii or types in the order of a leaf search's sorted points
+/// ([`CutoffRule::gather`]): its pairs are then tested by their sorted slots, where the input's
+/// arrays read at random cost a cache miss per pair in a large sparse system (a tenth of the
+/// leaf loop's time in the 1:10 mixture of scripts/cutoff_benchmarks.py).
+#[derive(Debug, Default)]
+pub(crate) struct SortedCutoffs {
+    radii: Vec<f64>,
+    types: Vec<u32>,
+}
+
+impl SortedCutoffs {
+    pub fn bytes(&self) -> usize {
+        crate::memory::vec_bytes(&self.radii) + crate::memory::vec_bytes(&self.types)
     }
 }
 

@@ -264,7 +264,10 @@ impl DirectSearch {
                 let plan = self.plan.expect("prepare planned the levels");
                 let (levels, morton, reach, level) = (&mut self.levels, &self.morton, &self.reach, &self.point_level);
                 let owned = rule.owned;
-                self.parallel.install(threads, || levels.build(b, morton, plan, reach, level, owned, threads > 1));
+                let cutoffs = cutoffs.expect("levels are planned for cutoffs per pair");
+                self.parallel
+                    .install(threads, || levels.build(b, morton, plan, cutoffs, reach, level, owned, threads > 1));
+                let rule = rule.with_sorted(self.levels.sorted_cutoffs());
                 leaf_pairs(b, &self.levels, rule, threads, &mut self.neighborhoods, &mut self.parallel, out)
             }
             Form::PerParticle(Cells::Levels) => unreachable!("levels are planned for leaf pairs only"),

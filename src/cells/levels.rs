@@ -24,6 +24,7 @@ use crate::cells::morton::{morton_coord, owned_first, MortonSort, LEAF_COST};
 use crate::cells::octree::{cube_depth, within_cube_step_in, LeafPath, Octree};
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::cells::EMPTY;
+use crate::cutoffs::{CutoffRule, SortedCutoffs};
 use crate::geometry::binning::{floor, Binning};
 use crate::geometry::simulation_box::Basis;
 use crate::memory::{resize_exact, vec_bytes};
@@ -186,19 +187,23 @@ pub(crate) struct LevelLeaves {
     order: Vec<u32>,
     keys: Vec<u64>,
     spare: Vec<u32>,
+    /// The points' cutoff values in sorted order.
+    cutoffs: SortedCutoffs,
 }
 
 impl LevelLeaves {
     /// Algorithm 1 at several depths: the points of `morton` (sorted by leaf for this binning,
     /// whole keys) regrouped by level, each level's runs of cells made leaves (their owned
     /// points first), and each leaf inserted at its depth. `reach` holds each point's reach
-    /// radius and `level` its level in `plan`; points from `owned` up are ghosts.
+    /// radius and `level` its level in `plan`, and `cutoffs` gives their pair cutoffs (gathered
+    /// in the sorted order, `sorted_cutoffs`); points from `owned` up are ghosts.
     #[allow(clippy::too_many_arguments)]
     pub fn build(
         &mut self,
         binning: &Binning,
         morton: &MortonSort,
         plan: LevelPlan,
+        cutoffs: &CutoffRule,
         reach: &[f64],
         level: &[u8],
         owned: u32,
@@ -290,8 +295,14 @@ impl LevelLeaves {
         let rho = &mut self.sorted.rho;
         rho.clear();
         rho.extend(self.order.iter().map(|&i| reach[i as usize]));
+        cutoffs.gather(&self.order, &mut self.cutoffs);
         let (coords, levels) = (&self.leaf_coord, &self.leaf_level);
         self.sorted.bound_leaves(binning, |leaf| (coords[leaf], 1 << levels[leaf]));
+    }
+
+    /// The points' radii or types in the order of the sorted points, for the pair test.
+    pub fn sorted_cutoffs(&self) -> &SortedCutoffs {
+        &self.cutoffs
     }
 
     /// The leaf of a cell's entry (a leaf number at level 0, a node at higher levels).
@@ -348,6 +359,8 @@ impl LevelLeaves {
             + vec_bytes(&self.order)
             + vec_bytes(&self.keys)
             + vec_bytes(&self.dims)
+            + vec_bytes(&self.spare)
+            + self.cutoffs.bytes()
     }
 }
 

@@ -3,7 +3,7 @@
 //! both, wrapped around every search and every Verlet build and filter, so every algorithm and
 //! traversal follows the same rules.
 
-use crate::cutoffs::CutoffRule;
+use crate::cutoffs::{CutoffRule, SortedCutoffs};
 use crate::options::Options;
 use crate::output::ghosts::ghost_is_above;
 use crate::search::{owned_points, PairSink};
@@ -17,11 +17,19 @@ pub(crate) struct PairRule<'c> {
     pub owned: u32,
     pub newton: bool,
     pub cutoffs: Option<&'c CutoffRule<'c>>,
+    /// The cutoffs' per-point values in the order of the leaf set searched, if it gathered
+    /// them: pairs from the leaf-pair search are then tested by their sorted slots.
+    pub sorted: Option<&'c SortedCutoffs>,
 }
 
 impl<'c> PairRule<'c> {
     pub fn of(points: usize, options: &Options, cutoffs: Option<&'c CutoffRule<'c>>) -> Self {
-        PairRule { owned: owned_points(points, options.ghosts), newton: options.newton, cutoffs }
+        PairRule { owned: owned_points(points, options.ghosts), newton: options.newton, cutoffs, sorted: None }
+    }
+
+    /// The rule testing the pairs of a leaf search by the sorted slots of `sorted`.
+    pub fn with_sorted(self, sorted: &'c SortedCutoffs) -> Self {
+        PairRule { sorted: Some(sorted), ..self }
     }
 
     /// `inner` behind the rules.
@@ -46,6 +54,36 @@ impl<S: PairSink> PairSink for RuleSink<'_, '_, S> {
                 return ControlFlow::Continue(());
             }
         }
+        self.ghost_rule(i, j, shift, r, d2)
+    }
+
+    #[inline(always)]
+    fn sorted_pair(
+        &mut self,
+        [si, sj]: [u32; 2],
+        i: u32,
+        j: u32,
+        shift: [i32; 3],
+        r: [f64; 3],
+        d2: f64,
+    ) -> ControlFlow<()> {
+        if let Some(cutoffs) = self.rule.cutoffs {
+            let keeps = match self.rule.sorted {
+                Some(sorted) => cutoffs.keeps_sorted(sorted, si, sj, d2),
+                None => cutoffs.keeps(i, j, d2),
+            };
+            if !keeps {
+                return ControlFlow::Continue(());
+            }
+        }
+        self.ghost_rule(i, j, shift, r, d2)
+    }
+}
+
+impl<S: PairSink> RuleSink<'_, '_, S> {
+    /// The ghost rule, then the inner sink.
+    #[inline(always)]
+    fn ghost_rule(&mut self, i: u32, j: u32, shift: [i32; 3], r: [f64; 3], d2: f64) -> ControlFlow<()> {
         let (i_owned, j_owned) = (i < self.rule.owned, j < self.rule.owned);
         if i_owned && j_owned {
             return self.inner.pair(i, j, shift, r, d2);

@@ -465,7 +465,8 @@ fn point_against_run<const SHIFTED: bool, const REACH: bool, S: PairSink>(
             let shift = if SHIFTED { c.shift[m - c.shifted] } else { [0; 3] };
             // The same operations as the lanes': the same bits.
             let r = vector(m);
-            sink.pair(i, sorted.order[sj], input_shift(image, si, sj, shift), r, norm2(r))?;
+            let slots = [si as u32, sj as u32];
+            sink.sorted_pair(slots, i, sorted.order[sj], input_shift(image, si, sj, shift), r, norm2(r))?;
         }
         start += len;
     }

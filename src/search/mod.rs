@@ -23,6 +23,22 @@ pub(crate) fn owned_points(points: usize, ghosts: usize) -> u32 {
 /// Receives each pair found: original indices, shift of the input positions, r_ij, |r_ij|^2.
 pub(crate) trait PairSink {
     fn pair(&mut self, i: u32, j: u32, shift: [i32; 3], vector: [f64; 3], d2: f64) -> ControlFlow<()>;
+
+    /// [`pair`](Self::pair) from the leaf-pair search, which also gives the points' sorted
+    /// `slots`: a rule may read its per-point values in that order.
+    #[inline(always)]
+    fn sorted_pair(
+        &mut self,
+        slots: [u32; 2],
+        i: u32,
+        j: u32,
+        shift: [i32; 3],
+        vector: [f64; 3],
+        d2: f64,
+    ) -> ControlFlow<()> {
+        let _ = slots;
+        self.pair(i, j, shift, vector, d2)
+    }
 }
 
 /// The vector between two wrapped points under a leaf-level shift vector `v`, computed as
