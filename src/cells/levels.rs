@@ -384,8 +384,9 @@ impl LeafSet for LevelLeaves {
         let coord = self.leaf_coord[leaf];
         let path = self.tree.find_cell(coord.map(|c| c << level), level).expect("every leaf is in the tree");
         let reach = self.sorted.leaf_rho[leaf] + self.largest[level];
+        let gaps = self.sorted.face_gaps(leaf, reach);
         for &d in &binning.half_stencil {
-            if self.sorted.beyond(leaf, d, reach) {
+            if gaps.is_some_and(|g| g.beyond(d)) {
                 continue;
             }
             if let Some((b, shift)) = self.neighbor(binning, level, &path, coord, d) {

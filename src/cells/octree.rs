@@ -317,8 +317,9 @@ impl LeafSet for OctreeLeaves {
         let coord = self.leaf_coord[leaf];
         let path = self.tree.find(coord).expect("every numbered leaf is in the tree");
         let cutoff = binning.squared_limit().sqrt();
+        let gaps = self.sorted.face_gaps(leaf, cutoff);
         for &d in &binning.half_stencil {
-            if self.sorted.beyond(leaf, d, cutoff) {
+            if gaps.is_some_and(|g| g.beyond(d)) {
                 continue;
             }
             if let Some((slot, shift)) = self.tree.neighbor_slot(binning, &path, coord, d) {

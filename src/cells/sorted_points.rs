@@ -48,6 +48,32 @@ pub(crate) struct Bounds {
     pub hi: [f64; 3],
 }
 
+/// A leaf's distances to the faces of its cell, by axis and step (-1, 0, +1), squared in an
+/// orthorhombic box, and the limit they are tested against: a table, so that the test of each
+/// direction takes no branch (the directions' steps mispredicted a branch per axis).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FaceGaps {
+    gaps: [[f64; 3]; 3],
+    limit: f64,
+    orthogonal: bool,
+}
+
+impl FaceGaps {
+    /// Whether no point of the same-size cell one step in direction `d` (components -1, 0, 1)
+    /// can lie within the reach of any point of the leaf: its points' distances to the faces
+    /// crossed, added in squares in an orthorhombic box, the largest of them otherwise (a cell
+    /// beyond several faces lies beyond each).
+    #[inline(always)]
+    pub fn beyond(&self, d: [i32; 3]) -> bool {
+        let gap = |k: usize| self.gaps[k][(d[k] + 1) as usize];
+        if self.orthogonal {
+            gap(0) + gap(1) + gap(2) > self.limit
+        } else {
+            gap(0).max(gap(1)).max(gap(2)) > self.limit
+        }
+    }
+}
+
 impl Bounds {
     /// The squared distance between this box and `other` moved by `v`.
     #[inline(always)]
@@ -189,24 +215,19 @@ impl SortedPoints {
         self.slack = 1e-9 * largest;
     }
 
-    /// Whether no point of the same-size cell one step in direction `d` (components -1, 0, 1)
-    /// can lie within `reach` of any point of `leaf`: its points' distances to the faces
-    /// crossed, added in squares in an orthorhombic box, the largest of them otherwise (a cell
-    /// beyond several faces lies beyond each).
+    /// The test of the adjacent same-size cells of `leaf` against `reach`
+    /// ([`FaceGaps::beyond`]), or None where the leaves keep no margins (a search that reaches
+    /// beyond the adjacent cells).
     #[inline(always)]
-    pub fn beyond(&self, leaf: usize, d: [i32; 3], reach: f64) -> bool {
-        let Some(m) = self.margins.get(leaf) else { return false };
-        let gap = |k: usize| match d[k] {
-            1 => m[3 + k],
-            -1 => m[k],
-            _ => 0.0,
-        };
+    pub fn face_gaps(&self, leaf: usize, reach: f64) -> Option<FaceGaps> {
+        let m = self.margins.get(leaf)?;
         let limit = reach + self.slack;
-        if self.orthogonal {
-            gap(0) * gap(0) + gap(1) * gap(1) + gap(2) * gap(2) > limit * limit
+        let gaps = if self.orthogonal {
+            [0, 1, 2].map(|k| [m[k] * m[k], 0.0, m[3 + k] * m[3 + k]])
         } else {
-            gap(0).max(gap(1)).max(gap(2)) > limit
-        }
+            [0, 1, 2].map(|k| [m[k], 0.0, m[3 + k]])
+        };
+        Some(FaceGaps { gaps, limit: if self.orthogonal { limit * limit } else { limit }, orthogonal: self.orthogonal })
     }
 
     #[inline(always)]
