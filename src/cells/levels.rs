@@ -384,15 +384,12 @@ impl LeafSet for LevelLeaves {
         let coord = self.leaf_coord[leaf];
         let path = self.tree.find_cell(coord.map(|c| c << level), level).expect("every leaf is in the tree");
         let reach = self.sorted.leaf_rho[leaf] + self.largest[level];
-        let gaps = self.sorted.face_gaps(leaf, reach);
-        for &d in &binning.half_stencil {
-            if gaps.is_some_and(|g| g.beyond(d)) {
-                continue;
+        self.sorted.for_each_near_direction(leaf, reach, &binning.half_stencil, |d| {
+            match self.neighbor(binning, level, &path, coord, d) {
+                Some((b, shift)) => f(b, shift),
+                None => ControlFlow::Continue(()),
             }
-            if let Some((b, shift)) = self.neighbor(binning, level, &path, coord, d) {
-                f(b, shift)?;
-            }
-        }
+        })?;
         for &coarse in self.occupied.iter().filter(|&&l| l as usize > level) {
             let coarse = coarse as usize;
             let ancestor = coord.map(|c| c >> (coarse - level));

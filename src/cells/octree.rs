@@ -317,19 +317,15 @@ impl LeafSet for OctreeLeaves {
         let coord = self.leaf_coord[leaf];
         let path = self.tree.find(coord).expect("every numbered leaf is in the tree");
         let cutoff = binning.squared_limit().sqrt();
-        let gaps = self.sorted.face_gaps(leaf, cutoff);
-        for &d in &binning.half_stencil {
-            if gaps.is_some_and(|g| g.beyond(d)) {
-                continue;
-            }
+        self.sorted.for_each_near_direction(leaf, cutoff, &binning.half_stencil, |d| {
             if let Some((slot, shift)) = self.tree.neighbor_slot(binning, &path, coord, d) {
                 let entry = self.tree.entry(slot);
                 if entry != EMPTY {
-                    f(entry, shift)?;
+                    return f(entry, shift);
                 }
             }
-        }
-        ControlFlow::Continue(())
+            ControlFlow::Continue(())
+        })
     }
 }
 

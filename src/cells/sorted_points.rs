@@ -215,6 +215,35 @@ impl SortedPoints {
         self.slack = 1e-9 * largest;
     }
 
+    /// Calls `f` with each direction of `stencil` whose same-size cell may hold a point within
+    /// `reach` of a point of `leaf` (not [`FaceGaps::beyond`]), all of them where the leaves
+    /// keep no margins. The directions are all tested first, into a mask, and then only the
+    /// near ones visited: a branch per direction on its test mispredicted half the time.
+    #[inline(always)]
+    pub fn for_each_near_direction(
+        &self,
+        leaf: usize,
+        reach: f64,
+        stencil: &[[i32; 3]],
+        mut f: impl FnMut([i32; 3]) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let Some(gaps) = self.face_gaps(leaf, reach) else {
+            return stencil.iter().try_for_each(|&d| f(d));
+        };
+        // Margins are kept only where the stencil is the 13 adjacent cells.
+        debug_assert!(stencil.len() <= 32);
+        let mut near = 0u32;
+        for (k, &d) in stencil.iter().enumerate() {
+            near |= (!gaps.beyond(d) as u32) << k;
+        }
+        while near != 0 {
+            let k = near.trailing_zeros() as usize;
+            near &= near - 1;
+            f(stencil[k])?;
+        }
+        ControlFlow::Continue(())
+    }
+
     /// The test of the adjacent same-size cells of `leaf` against `reach`
     /// ([`FaceGaps::beyond`]), or None where the leaves keep no margins (a search that reaches
     /// beyond the adjacent cells).
