@@ -132,10 +132,9 @@ impl Binning {
         let reach_side = cutoff * (1.0 + LEAF_MARGIN_RELATIVE) + LEAF_MARGIN_ABSOLUTE * scale;
         let leaf_side = reach_side / divisions as f64;
 
-        // Fractional coordinates; open axes are measured from the lowest point.
-        self.wrapped.clear();
-        self.image.clear();
-        self.coords.clear();
+        // Fractional coordinates; open axes are measured from the lowest point. The columns
+        // keep their length from call to call (`resize_exact` below writes only new entries:
+        // emptied first, they were written twice, 5 MB for 100,000 points).
         let mut lowest = [f64::INFINITY; 3];
         let mut highest = [f64::NEG_INFINITY; 3];
         // (Only open axes need the extent: a fully periodic box skips this pass.)
