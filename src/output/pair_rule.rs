@@ -67,14 +67,12 @@ impl<S: PairSink> PairSink for RuleSink<'_, '_, S> {
         r: [f64; 3],
         d2: f64,
     ) -> ControlFlow<()> {
-        if let Some(cutoffs) = self.rule.cutoffs {
-            let keeps = match self.rule.sorted {
-                Some(sorted) => cutoffs.keeps_sorted(sorted, si, sj, d2),
-                None => cutoffs.keeps(i, j, d2),
-            };
-            if !keeps {
-                return ControlFlow::Continue(());
-            }
+        let Some(sorted) = self.rule.sorted else {
+            return self.pair(i, j, shift, r, d2);
+        };
+        let cutoffs = self.rule.cutoffs.expect("sorted cutoffs come with their rule");
+        if !cutoffs.keeps_sorted(sorted, si, sj, d2) {
+            return ControlFlow::Continue(());
         }
         self.ghost_rule(i, j, shift, r, d2)
     }
