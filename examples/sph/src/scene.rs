@@ -105,7 +105,7 @@ pub struct Gravity {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Equation {
-    /// Tait: p = B ((rho/rho0)^7 - 1), B = rho0 c^2 / 7 (negative pressures clamped to 0).
+    /// Tait: p = B ((rho/rho0)^7 - 1), B = rho0 c^2 / 7 (negative below rho0: a tension).
     Tait,
     /// p = c^2 rho.
     IdealGas,

@@ -4,9 +4,10 @@
 //!   of the neighbour search and the leaf side of the octree).
 //! - Density by the continuity equation; wall particles are dynamic boundaries (Crespo et al.
 //!   2007): fixed or moved as prescribed, their density follows the continuity equation and
-//!   never drops below rho0, their pressure pushes the fluid back. Fluid density is floored at
-//!   rho0 too with the Tait equation (whose pressure is clamped at 0 below it), so that spray
-//!   cannot lose density without bound.
+//!   never drops below rho0, so that they only push the fluid back. Fluid density is free: the
+//!   Tait pressure goes negative below rho0 (a tension), which holds the free surface together
+//!   as it does in delta-SPH (Marrone et al. 2011); clamping it at 0 let spray separate and
+//!   lose density without bound (docs/simulations.md, "No density floor").
 //! - Time integration: kick-drift-kick (velocity Verlet) for positions and velocities, exact
 //!   for a constant acceleration; densities advanced a whole step by the half-step velocities,
 //!   like positions (a leapfrog for the acoustic coupling). One search per step.
@@ -88,6 +89,30 @@ pub struct Solver {
     inflow_travel: f64,
     b_tait: f64,
     c0: f64,
+    /// Energy brought in so far: by the inflow gate, and the work of the walls on the fluid
+    /// (non-zero only for moving walls), J.
+    pub inflow_energy: f64,
+    pub wall_work: f64,
+    /// The walls' power on the fluid at the last `rates`, W.
+    wall_power: f64,
+}
+
+/// The energy of the particles at one instant, J.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Energy {
+    /// Fluid: sum m |v|^2 / 2.
+    pub kinetic: f64,
+    /// Fluid in the gravity field: -sum m g . x (0 without gravity).
+    pub potential: f64,
+    /// Fluid and walls: sum m e(rho), e(rho) = integral from rho0 to rho of p / rho^2, the
+    /// energy the equation of state stores in compression (and, for Tait, in tension).
+    pub elastic: f64,
+}
+
+impl Energy {
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.potential + self.elastic
+    }
 }
 
 impl Solver {
@@ -155,6 +180,9 @@ impl Solver {
             inflow_travel: 0.0,
             b_tait,
             c0,
+            inflow_energy: 0.0,
+            wall_work: 0.0,
+            wall_power: 0.0,
             scene,
         };
         solver.hydrostatic_start(&particles.surface);
@@ -217,7 +245,7 @@ impl Solver {
     fn pressure_of(&self, rho: f64) -> f64 {
         let p = self.scene.effects.pressure.as_ref().expect("pressure listed");
         match p.equation {
-            Equation::Tait => (self.b_tait * ((rho / self.scene.density).powi(7) - 1.0)).max(0.0),
+            Equation::Tait => self.b_tait * ((rho / self.scene.density).powi(7) - 1.0),
             Equation::IdealGas => self.c0 * self.c0 * rho,
         }
     }
@@ -228,6 +256,39 @@ impl Solver {
             return vec![0.0; self.len()];
         }
         self.rho.iter().map(|&r| self.pressure_of(r)).collect()
+    }
+
+    /// e(rho) = integral from rho0 to rho of p(r) / r^2 dr, per unit mass.
+    fn elastic_of(&self, rho: f64) -> f64 {
+        let Some(p) = &self.scene.effects.pressure else { return 0.0 };
+        let rho0 = self.scene.density;
+        match p.equation {
+            Equation::Tait => {
+                let b = self.b_tait;
+                b * ((rho / rho0).powi(6) / (6.0 * rho0) - 1.0 / (6.0 * rho0) + 1.0 / rho - 1.0 / rho0)
+            }
+            Equation::IdealGas => self.c0 * self.c0 * (rho / rho0).ln(),
+        }
+    }
+
+    /// Potential energy per unit mass at `x`.
+    fn potential_of(&self, x: [f64; 3]) -> f64 {
+        self.scene.effects.gravity.as_ref().map_or(0.0, |g| -dot(g.acceleration, x))
+    }
+
+    /// The particles' energy now. With `inflow_energy + wall_work` added to the energy at
+    /// the start, the difference from this is what viscosity, density diffusion, the walls'
+    /// density floor and the time integration dissipated.
+    pub fn energy(&self) -> Energy {
+        let mut e = Energy::default();
+        for i in 0..self.len() {
+            e.elastic += self.mass * self.elastic_of(self.rho[i]);
+            if self.is_fluid(i) {
+                e.kinetic += 0.5 * self.mass * dot(self.v[i], self.v[i]);
+                e.potential += self.mass * self.potential_of(self.x[i]);
+            }
+        }
+        e
     }
 
     /// Advances to time `until` (a frame time).
@@ -303,7 +364,9 @@ impl Solver {
         if self.scene.effects.inflow.is_some() {
             self.inflow(dt);
         }
+        let power_before = self.wall_power;
         self.rates()?;
+        self.wall_work += 0.5 * dt * (power_before + self.wall_power);
         self.kick(0.5 * dt);
         self.steps += 1;
         Ok(())
@@ -349,15 +412,14 @@ impl Solver {
             }
         }
         self.search = search;
-        // Floors: walls never below rho0 (they only push); Tait fluid neither (its pressure is
-        // 0 there anyway, and spray separating from the bulk would otherwise lose density
-        // without bound under the continuity equation); an ideal gas at 1e-3 rho0.
+        // Walls never below rho0: a dynamic boundary only pushes (below rho0 its pressure would
+        // pull the fluid onto it). The fluid has no floor.
         let rho0 = self.scene.density;
-        let tait = self.scene.effects.pressure.as_ref().is_some_and(|p| p.equation == Equation::Tait);
-        let fluid_floor = if tait { rho0 } else { 1e-3 * rho0 };
         for i in 0..self.len() {
             self.rho[i] += dt * self.drho[i];
-            self.rho[i] = self.rho[i].max(if self.is_fluid(i) { fluid_floor } else { rho0 });
+            if !self.is_fluid(i) {
+                self.rho[i] = self.rho[i].max(rho0);
+            }
         }
     }
 
@@ -421,6 +483,8 @@ impl Solver {
                     x[axis] = along;
                     x[u] = inflow.min[u] + (a as f64 + 0.5) * dx;
                     x[w] = inflow.min[w] + (b as f64 + 0.5) * dx;
+                    self.inflow_energy +=
+                        self.mass * (0.5 * dot(inflow.velocity, inflow.velocity) + self.potential_of(x));
                     self.x.push(x);
                     self.v.push(inflow.velocity);
                     self.rho.push(self.scene.density);
@@ -450,6 +514,9 @@ impl Solver {
         }
         if e.viscosity.is_some() && e.wall_boundary.as_ref().is_some_and(|w| w.no_slip) {
             flags |= NO_SLIP;
+        }
+        if flags != 0 && e.moving_walls.is_some() {
+            flags |= MOVING_WALLS; // their work on the fluid, for the energy budget
         }
         if flags != 0 {
             if flags & PRESSURE != 0 {
@@ -526,6 +593,8 @@ impl Solver {
     /// The pair loop with the pair effects of `FLAGS` compiled in and the others compiled out.
     fn pair_loop<const FLAGS: u32>(&mut self, pairs: &[[u32; 2]], vectors: &[[f64; 3]]) {
         let pressure = FLAGS & PRESSURE != 0;
+        let wall_work = FLAGS & MOVING_WALLS != 0;
+        let mut wall_power = 0.0;
         let viscosity = FLAGS & VISCOSITY != 0;
         let tension = FLAGS & SURFACE_TENSION != 0;
         let no_slip = FLAGS & NO_SLIP != 0;
@@ -577,6 +646,14 @@ impl Solver {
             if fj {
                 add_scaled(&mut self.a[j], -1.0, ai);
             }
+            if wall_work && fi != fj {
+                // The wall's force on the fluid particle times the wall's velocity (0 if fixed).
+                let (wall, sign) = if fi { (j, m) } else { (i, -m) };
+                wall_power += sign * dot(ai, self.v[wall]);
+            }
+        }
+        if wall_work {
+            self.wall_power = wall_power;
         }
     }
 }
@@ -587,11 +664,11 @@ fn dispatch_pair_loop(s: &mut Solver, flags: u32, pairs: &[[u32; 2]], vectors: &
         ($($n:literal)*) => {
             match flags {
                 $($n => s.pair_loop::<$n>(pairs, vectors),)*
-                _ => unreachable!("pair flags are PRESSURE, VISCOSITY, SURFACE_TENSION, NO_SLIP"),
+                _ => unreachable!("pair flags are PRESSURE, VISCOSITY, SURFACE_TENSION, NO_SLIP, MOVING_WALLS"),
             }
         };
     }
-    arms!(0 1 2 3 4 5 6 7 16 17 18 19 20 21 22 23)
+    arms!(0 1 2 3 4 5 6 7 16 17 18 19 20 21 22 23 128 129 130 131 132 133 134 135 144 145 146 147 148 149 150 151)
 }
 
 /// The cubic spline kernel in 3-D (Monaghan & Lattanzio 1985), support 2h.
