@@ -1,6 +1,10 @@
-"""Plots of an SPH run's frames.csv: search memory and octree/grid time ratio vs frame.
+"""Plots of an SPH run: its side views, its energy budget, and the search's memory and
+octree/grid time ratio per frame.
 
-    python3 examples/sph/plot.py OUT_DIR     (writes OUT_DIR/memory.png and OUT_DIR/time_ratio.png)
+    python3 examples/sph/plot.py OUT_DIR
+
+writes OUT_DIR/frame_NNNN.png for every side view frame_NNNN.csv, OUT_DIR/energy.png, and, when
+the run timed octree and grid side by side, OUT_DIR/memory.png and OUT_DIR/time_ratio.png.
 """
 import csv
 import math
@@ -23,11 +27,74 @@ def column(rows, name):
     return out
 
 
+def side_view(path):
+    """Draws one side view (written by the solver's output.rs) beside it as a PNG."""
+    with open(path) as f:
+        words = f.readline().split()
+        rows = list(csv.DictReader(f))
+    def after(key, n=1):
+        i = words.index(key)
+        return words[i + 1:i + 1 + n]
+    time, view, dx = float(after("time")[0]), after("view")[0], float(after("spacing")[0])
+    x0, z0, x1, z1 = (float(w) for w in after("bounds", 4))
+    width = 9.0
+    fig, ax = plt.subplots(figsize=(width, max(2.5, width * (z1 - z0) / (x1 - x0) + 0.8)))
+    # Marker area of one particle spacing at the figure's scale (points^2).
+    size = max(0.3, (dx / (x1 - x0) * width * 0.7 * 72) ** 2)
+    for kind, colour in [("wall", "0.6"), ("moving", "tab:orange")]:
+        pts = [(float(r["h"]), float(r["z"])) for r in rows if r["kind"] == kind]
+        if pts:
+            ax.scatter(*zip(*pts), s=size, c=colour, linewidths=0, label=f"{kind} particles")
+    fluid = [(float(r["h"]), float(r["z"]), float(r["speed"])) for r in rows if r["kind"] == "fluid"]
+    if fluid:
+        h, z, speed = zip(*fluid)
+        dots = ax.scatter(h, z, s=size, c=speed, cmap="viridis", vmin=0.0, linewidths=0)
+        fig.colorbar(dots, ax=ax, label="fluid speed (m/s)", fraction=0.04, pad=0.02)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(z0, z1)
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"{view[0]} (m)")
+    ax.set_ylabel("z (m)")
+    ax.set_title(f"t = {time:.3f} s, {len(fluid)} fluid particles")
+    legend = ax.legend(loc="upper right", fontsize=7)
+    for handle in legend.legend_handles:
+        handle.set_sizes([20])
+    fig.tight_layout()
+    png = path.with_suffix(".png")
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return png
+
+
+def energy(rows, out):
+    """Kinetic, potential and elastic energy per frame, stacked, with what was supplied."""
+    t = column(rows, "time")
+    parts = [("kinetic", "kinetic"), ("potential", "potential (gravity)"), ("elastic", "elastic (pressure)")]
+    supplied = [column(rows, "kinetic")[0] + column(rows, "potential")[0] + column(rows, "elastic")[0] + a + b
+                for a, b in zip(column(rows, "inflow_energy"), column(rows, "wall_work"))]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    styles = [("tab:red", "o"), ("tab:blue", "s"), ("tab:green", "^"), ("tab:purple", "v"), ("black", "D")]
+    for (name, label), (colour, marker) in zip(parts + [("dissipated", "dissipated (the rest)")], styles):
+        ax.plot(t, column(rows, name), color=colour, marker=marker, markevery=max(1, len(t) // 10), label=label)
+    ax.plot(t, supplied, color="black", linestyle="--", label="supplied (start + inflow + wall work)")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("energy (J)")
+    ax.set_title("Energy budget")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "energy.png", dpi=120)
+    plt.close(fig)
+
+
 def main(out):
     rows = list(csv.DictReader(open(out / "frames.csv")))
     frame = column(rows, "frame")
+    views = [side_view(p) for p in sorted(out.glob("frame_*.csv"))]
+    energy(rows, out)
+    print(f"wrote {out / 'energy.png'} and {len(views)} side views")
     if not any(math.isfinite(v) for v in column(rows, "octree_ms")):
-        print(f"{out}: no side-by-side comparison in frames.csv (search.compare = false): no plots")
+        print(f"{out}: no side-by-side comparison in frames.csv (search.compare = false): no search plots")
         return
     fig, ax = plt.subplots(figsize=(7, 4))
     for name, label in [("octree_cell_bytes", "octree"), ("grid_cell_bytes", "grid")]:

@@ -72,7 +72,7 @@ fn main() -> ExitCode {
             );
             println!("wrote {}/frames.csv{}", out.display(), if options.frame_every > 0 { ", frames.xyz" } else { "" });
             for p in &summary.pictures {
-                println!("picture {}", p.display());
+                println!("side view {}", p.display());
             }
             if !args.no_plot {
                 if let Err(e) = plot(&out) {

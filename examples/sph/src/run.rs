@@ -1,9 +1,9 @@
 //! A whole run: frames, figures, pictures.
 
 use crate::geometry::FLUID;
-use crate::output::{picture, FrameWriter, Table};
+use crate::output::{side_view, FrameWriter, Table};
 use crate::scene::Scene;
-use crate::solver::{effect_names, Solver};
+use crate::solver::{effect_names, Energy, Solver};
 use octocell::{Algorithm, NeighborSearch, Options, Traversal};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -34,11 +34,47 @@ pub struct Summary {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct FrameRecord {
     pub time: f64,
+    /// The leading edge along +x of the fluid that hangs together (`leading_edge`), m.
     pub front_x: f64,
+    /// Height of the fluid at its back (within 1.5 spacings of its smallest x) above its
+    /// lowest point, particle volumes included: a dam break's residual column, m.
+    pub column_height: f64,
+    /// Highest fluid particle's centre, m.
+    pub top_z: f64,
     pub radius_max: f64,
     pub escaped: usize,
     pub fluid: usize,
     pub finite: bool,
+    pub energy: Energy,
+    /// Energy at the start plus what the inflow and the walls brought in since, J.
+    pub energy_supplied: f64,
+    pub rho_min: f64,
+    pub rho_max: f64,
+}
+
+impl FrameRecord {
+    /// What viscosity, density diffusion, the walls' density floor and the time integration
+    /// took from the energy supplied, J.
+    pub fn dissipated(&self) -> f64 {
+        self.energy_supplied - self.energy.total()
+    }
+}
+
+/// The leading edge along +x of a cloud of particles of spacing `dx`: walking from the
+/// smallest x up, the first gap wider than `gap` ends the body (spray ahead of it is not
+/// the front); the edge is the last centre plus half a spacing (the particle's volume), so
+/// that a block's edge is where its fluid ends at every resolution.
+pub fn leading_edge(mut xs: Vec<f64>, dx: f64, gap: f64) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    let Some(&first) = xs.first() else { return f64::NAN };
+    let mut edge = first;
+    for &x in &xs[1..] {
+        if x - edge > gap {
+            break;
+        }
+        edge = x;
+    }
+    edge + 0.5 * dx
 }
 
 /// The octree and the grid timed side by side on one frame: (ms, cell_bytes) of each form.
@@ -135,6 +171,7 @@ pub fn run(scene: Scene, options: &RunOptions) -> Result<Summary, Box<dyn std::e
             listed_effects(&scene)
         );
     }
+    let mut energy_at_start = 0.0;
     for frame in 0..=scene.frames {
         let until = scene.duration * frame as f64 / scene.frames as f64;
         s.advance_to(until)?;
@@ -142,7 +179,20 @@ pub fn run(scene: Scene, options: &RunOptions) -> Result<Summary, Box<dyn std::e
         summary.search_seconds += stats.seconds;
         let fluid: Vec<usize> = (0..s.len()).filter(|&i| s.body[i] == FLUID).collect();
         let finite = s.x.iter().chain(&s.v).all(|p| p.iter().all(|v| v.is_finite()));
-        let front_x = fluid.iter().map(|&i| s.x[i][0]).fold(f64::NEG_INFINITY, f64::max);
+        let front_x = leading_edge(fluid.iter().map(|&i| s.x[i][0]).collect(), s.dx, s.re);
+        let back = fluid.iter().map(|&i| s.x[i][0]).fold(f64::INFINITY, f64::min) + 1.5 * s.dx;
+        let bottom = fluid.iter().map(|&i| s.x[i][2]).fold(f64::INFINITY, f64::min);
+        let top_z = fluid.iter().map(|&i| s.x[i][2]).fold(f64::NEG_INFINITY, f64::max);
+        let back_top =
+            fluid.iter().filter(|&&i| s.x[i][0] <= back).map(|&i| s.x[i][2]).fold(f64::NEG_INFINITY, f64::max);
+        let column_height = back_top - bottom + s.dx;
+        let (rho_min, rho_max) =
+            fluid.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| (lo.min(s.rho[i]), hi.max(s.rho[i])));
+        let energy = s.energy();
+        if frame == 0 {
+            energy_at_start = energy.total();
+        }
+        let energy_supplied = energy_at_start + s.inflow_energy + s.wall_work;
         // Largest distance of a fluid particle from the fluid's centroid (a droplet's roundness).
         let mut centroid = [0.0; 3];
         for &i in &fluid {
@@ -165,7 +215,21 @@ pub fn run(scene: Scene, options: &RunOptions) -> Result<Summary, Box<dyn std::e
                 })
                 .count()
         });
-        summary.frames.push(FrameRecord { time: s.time, front_x, radius_max, escaped, fluid: fluid.len(), finite });
+        let record = FrameRecord {
+            time: s.time,
+            front_x,
+            column_height,
+            top_z,
+            radius_max,
+            escaped,
+            fluid: fluid.len(),
+            finite,
+            energy,
+            energy_supplied,
+            rho_min,
+            rho_max,
+        };
+        summary.frames.push(record);
         let compared = comparison.as_mut().map(|c| c.measure(&s, options.threads));
         let per_step = if stats.steps > 0 { 1e3 * stats.seconds / stats.steps as f64 } else { f64::NAN };
         let mut row = vec![
@@ -182,7 +246,15 @@ pub fn run(scene: Scene, options: &RunOptions) -> Result<Summary, Box<dyn std::e
             format!("{front_x:.6}"),
             format!("{radius_max:.6}"),
             escaped.to_string(),
+            format!("{column_height:.6}"),
+            format!("{top_z:.6}"),
+            format!("{rho_min:.3}"),
+            format!("{rho_max:.3}"),
         ];
+        row.extend(
+            [energy.kinetic, energy.potential, energy.elastic, s.inflow_energy, s.wall_work, record.dissipated()]
+                .map(|v| format!("{v:.6e}")),
+        );
         match &compared {
             Some(c) => {
                 row.extend([c[0].0, c[1].0].map(|v| format!("{v:.4}")));
@@ -199,8 +271,8 @@ pub fn run(scene: Scene, options: &RunOptions) -> Result<Summary, Box<dyn std::e
             }
         }
         if scene.output.pictures.contains(&frame) {
-            let path = options.out.join(format!("frame_{frame:04}.png"));
-            picture(&path, &s, &moving, &scene.output.view, view_bounds)?;
+            let path = options.out.join(format!("frame_{frame:04}.csv"));
+            side_view(&path, &s, &moving, &scene.output.view, view_bounds)?;
             summary.pictures.push(path);
         }
         if !finite {
