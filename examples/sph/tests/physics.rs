@@ -1,7 +1,7 @@
 //! Physical checks of the SPH example on small sizes, and the refusal of bad scenes.
 
 use octocell_sph::run::{run, RunOptions};
-use octocell_sph::scene::Scene;
+use octocell_sph::scene::{Resolution, Scene};
 use octocell_sph::solver::{effect_names, Solver, GRAVITY, PRESSURE};
 use std::path::Path;
 
@@ -86,7 +86,8 @@ pub const MARTIN_MOYCE: [(f64, f64); 10] = [
 #[test]
 fn dam_break_front_follows_martin_and_moyce() {
     let mut s = scene("dam_break.toml");
-    s.resolution.particles = Some(7194);
+    // Spacing a / 14: the column is exactly a x 2a and the periodic slice a / 2 holds 7 layers.
+    s.resolution = Resolution { spacing: Some(0.146 / 14.0), particles: None };
     s.duration = 0.25;
     s.frames = 25;
     s.search.compare = false;
@@ -102,7 +103,7 @@ fn dam_break_front_follows_martin_and_moyce() {
         let k = f.iter().position(|r| r.time >= t).expect("run covers T = 2.51");
         let (r0, r1) = (f[k - 1], f[k]);
         let x = r0.front_x + (r1.front_x - r0.front_x) * (t - r0.time) / (r1.time - r0.time);
-        // The front is the leading fluid particle's centre.
+        // The front is the leading edge of the fluid that hangs together.
         let ours = x / a;
         errors.push((ours - z) / z);
     }
@@ -169,4 +170,67 @@ fn a_scene_without_an_effect_does_not_evaluate_it() {
     let names = effect_names(solver.evaluated);
     assert!(!names.contains(&"surface_tension") && !names.contains(&"inflow") && !names.contains(&"moving_walls"));
     assert!(solver.evaluated & PRESSURE != 0);
+}
+
+/// The tank at rest over its whole run: no energy appears (what the fluid holds never exceeds
+/// what it started with by more than the time integration's error), and what is lost stays
+/// within 0.5% of the column's potential energy M g H / 2.
+#[test]
+fn tank_at_rest_keeps_its_energy() {
+    let s = scene("tank_at_rest.toml");
+    let summary = run(s, &quiet("tank")).unwrap();
+    let f = &summary.frames;
+    let (fluid, g, height) = (f[0].fluid as f64, 9.81, 0.3);
+    let scale = fluid * 1000.0 * 0.01f64.powi(3) * g * height / 2.0;
+    let worst = f.iter().map(|r| r.dissipated() / scale).fold(0.0f64, |m, d| if d.abs() > m.abs() { d } else { m });
+    let lowest = f.iter().map(|r| r.dissipated() / scale).fold(f64::INFINITY, f64::min);
+    println!(
+        "tank at rest: energy lost over {} frames at most {:.3}% of M g H / 2 ({scale:.3} J)",
+        f.len(),
+        100.0 * worst
+    );
+    assert!(worst.abs() < 0.005, "energy changed by {:.3}% of M g H / 2", 100.0 * worst);
+    assert!(lowest > -1e-4, "energy appeared: {:.4}% of M g H / 2", 100.0 * lowest);
+}
+
+/// The waterfall at a coarse spacing, every frame: no fluid particle rises higher than the
+/// largest head its sources give it, and the fluid never holds more energy than was supplied.
+/// The gate gives H_in = its highest layer + v_in^2 / 2g. Before the car moves nothing else
+/// feeds the fluid, so that is the bound; once it moves, a particle bouncing off a wall moving
+/// at U gains at most 2U of speed (elastic in the wall's frame), so the bound becomes
+/// (sqrt(2 g H_in) + 2U)^2 / 2g above the floor.
+#[test]
+fn waterfall_particles_rise_no_higher_than_their_energy_allows() {
+    let mut s = scene("waterfall.toml");
+    s.resolution = Resolution { spacing: Some(0.025), particles: None };
+    s.search.compare = false;
+    s.output.pictures.clear();
+    let (inflow, car) = (s.effects.inflow.clone().unwrap(), s.effects.moving_walls.clone().unwrap());
+    let dx = 0.025;
+    let layers = ((inflow.max[2] - inflow.min[2]) / dx).round();
+    let gate_top = inflow.min[2] + (layers - 0.5) * dx;
+    let g = 9.81;
+    let v_in2: f64 = inflow.velocity.iter().map(|v| v * v).sum();
+    let head = gate_top + v_in2 / (2.0 * g);
+    let u = car.velocity.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let car_bound = ((2.0 * g * head).sqrt() + 2.0 * u).powi(2) / (2.0 * g);
+    let summary = run(s, &quiet("waterfall")).unwrap();
+    let mut highest: f64 = f64::NEG_INFINITY;
+    for r in summary.frames.iter().filter(|r| r.fluid > 0) {
+        let bound = if r.time <= car.start { head } else { car_bound };
+        assert!(r.top_z <= bound, "t = {}: a fluid particle at z = {} above the bound {bound}", r.time, r.top_z);
+        assert!(r.dissipated() >= -1e-3 * r.energy_supplied, "t = {}: energy appeared: {:?}", r.time, r);
+        assert!(r.finite);
+        highest = highest.max(r.top_z);
+    }
+    let last = summary.frames.last().unwrap();
+    println!(
+        "waterfall: highest fluid particle {highest:.4} m over {} frames (gate head {head:.4} m, with the car {car_bound:.3} m); \
+         energy supplied {:.1} J, held {:.1} J, dissipated {:.1} J",
+        summary.frames.len(),
+        last.energy_supplied,
+        last.energy.total(),
+        last.dissipated()
+    );
+    assert_eq!(last.time, 1.5, "ran to the end");
 }
