@@ -194,11 +194,13 @@ fn tank_at_rest_keeps_its_energy() {
 }
 
 /// The waterfall at a coarse spacing, every frame: no fluid particle rises higher than the
-/// largest head its sources give it, and the fluid never holds more energy than was supplied.
-/// The gate gives H_in = its highest layer + v_in^2 / 2g. Before the car moves nothing else
-/// feeds the fluid, so that is the bound; once it moves, a particle bouncing off a wall moving
-/// at U gains at most 2U of speed (elastic in the wall's frame), so the bound becomes
-/// (sqrt(2 g H_in) + 2U)^2 / 2g above the floor.
+/// head its sources give it, and the fluid never holds more energy than was supplied. Before
+/// the car moves, every wall is fixed: no particle can rise above the gate's head, its highest
+/// layer + |v_in|^2 / 2g. Once the car moves, in the car's frame the car is fixed and the floor
+/// and the container slide along their own faces (pressure is normal to a face, and this scene
+/// has no wall friction), so no wall does work: the bound is the gate's head in that frame,
+/// its highest layer + |v_in - U|^2 / 2g. (Pressure could in principle hand one particle the
+/// energy of others; a particle scattered by a density floor did: 1.36 m.)
 #[test]
 fn waterfall_particles_rise_no_higher_than_their_energy_allows() {
     let mut s = scene("waterfall.toml");
@@ -212,8 +214,8 @@ fn waterfall_particles_rise_no_higher_than_their_energy_allows() {
     let g = 9.81;
     let v_in2: f64 = inflow.velocity.iter().map(|v| v * v).sum();
     let head = gate_top + v_in2 / (2.0 * g);
-    let u = car.velocity.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let car_bound = ((2.0 * g * head).sqrt() + 2.0 * u).powi(2) / (2.0 * g);
+    let relative2: f64 = (0..3).map(|k| (inflow.velocity[k] - car.velocity[k]).powi(2)).sum();
+    let car_bound = gate_top + relative2 / (2.0 * g);
     let summary = run(s, &quiet("waterfall")).unwrap();
     let mut highest: f64 = f64::NEG_INFINITY;
     for r in summary.frames.iter().filter(|r| r.fluid > 0) {
@@ -225,7 +227,7 @@ fn waterfall_particles_rise_no_higher_than_their_energy_allows() {
     }
     let last = summary.frames.last().unwrap();
     println!(
-        "waterfall: highest fluid particle {highest:.4} m over {} frames (gate head {head:.4} m, with the car {car_bound:.3} m); \
+        "waterfall: highest fluid particle {highest:.4} m over {} frames (gate head {head:.4} m, in the car's frame {car_bound:.4} m); \
          energy supplied {:.1} J, held {:.1} J, dissipated {:.1} J",
         summary.frames.len(),
         last.energy_supplied,
