@@ -140,7 +140,12 @@ def dam_break_convergence():
            f"spacings a/n for n = {', '.join(map(str, DAM_RESOLUTIONS))} (each a factor of about sqrt 2 finer), run to",
            f"T = t sqrt(2g/a) = {DAM_T_END}, two threads. Front Z = x / a: the leading edge of the fluid that hangs",
            "together (spray beyond a gap of r_e does not count), half a spacing beyond the last centre, so that",
-           "Z = 1 at T = 0 at every resolution. Column H / 2a: the fluid's height at the back wall.", "",
+           "Z = 1 at T = 0 at every resolution. Column H / 2a: the fluid's height at the back wall. The",
+           "measured fronts compared with: Martin & Moyce (1952, Phil. Trans. R. Soc. A 244, 312-324, Fig. 3,",
+           "n^2 = 2, columns of a = 2.25 in and 1.125 in) and Koshizuka & Oka (1996, Nucl. Sci. Eng. 123,",
+           "421-434: their experiment and their MPS computation, in this geometry with a = 0.146 m), as digitised",
+           "from those figures in PySPH's `pysph/examples/db_exp_data.py` (which does not number Koshizuka &",
+           "Oka's figure).", "",
            "| n | spacing mm | particles | steps | wall s | " + " | ".join(f"Z at T={t}" for t in DAM_TIMES) + " |",
            "|---|---|---|---|---|" + "---|" * len(DAM_TIMES)]
     for n, r in runs.items():
