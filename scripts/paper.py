@@ -151,12 +151,12 @@ def write(table, waterfall, samet_lines, model):
               f"Literal form: octree memory is {min(memory):.2f}-{max(memory):.2f}x the grid's (paper: 0.24-0.65x) and "
               f"its time {min(cost):.2f}-{max(cost):.2f}x (paper: 1.11-1.19x). Default form: octree / grid time "
               f"{min(cost_default):.2f}-{max(cost_default):.2f}x.", "",
-              "Why the octree saves no memory here: the tank is an open box, and octocell's grid spans only the "
+              "Why the octree saves little or no memory here: the tank is an open box, and octocell's grid spans only the "
               "bounding box of the particles, which the tank fills (the water column and the tank walls); "
               "the unevenness alpha of the paper's model is then close to 1, below the 8/7 where the octree "
               "starts to win. The paper's grid held 3.3x more cells than ours at 100,080 particles (486 kB "
               "against 148 kB), a domain larger than the tank. The literal octree's node array grows by "
-              "doubling and `cell_bytes` counts its capacity (hence equal figures at 4,030 and 7,161). Where "
+              "doubling and `cell_bytes` counts its capacity (hence equal figures at neighbouring sizes). Where "
               "the domain is larger than the particles' extent the octree wins as the paper says: the "
               "waterfall below, and the droplets of the memory model.", ""]
     last = waterfall[-1]
