@@ -160,7 +160,7 @@ def dam_break_convergence():
     out += ["", "Differences between successive resolutions (mean over the T above) and the order p they fall",
             "at, p = ln(d_k / d_k+1) / ln(h_k / h_k+1):", "",
             "| from n | to n | mean abs dZ | order p (Z) | mean abs d(H/2a) | order p (H) |", "|---|---|---|---|---|---|"]
-    for k, (a, b) in enumerate(zip(ns, ns[1:])):
+    for a, b in zip(ns, ns[1:]):
         diff[b] = (sum(abs(p - q) for p, q in zip(z[a], z[b])) / len(DAM_TIMES),
                    sum(abs(p - q) for p, q in zip(hh[a], hh[b])) / len(DAM_TIMES))
     orders = {}

@@ -73,7 +73,7 @@ def energy(rows, out):
     supplied = [column(rows, "kinetic")[0] + column(rows, "potential")[0] + column(rows, "elastic")[0] + a + b
                 for a, b in zip(column(rows, "inflow_energy"), column(rows, "wall_work"))]
     fig, ax = plt.subplots(figsize=(7, 4))
-    styles = [("tab:red", "o"), ("tab:blue", "s"), ("tab:green", "^"), ("tab:purple", "v"), ("black", "D")]
+    styles = [("tab:red", "o"), ("tab:blue", "s"), ("tab:green", "^"), ("tab:purple", "v")]
     for (name, label), (colour, marker) in zip(parts + [("dissipated", "dissipated (the rest)")], styles):
         ax.plot(t, column(rows, name), color=colour, marker=marker, markevery=max(1, len(t) // 10), label=label)
     ax.plot(t, supplied, color="black", linestyle="--", label="supplied (start + inflow + wall work)")

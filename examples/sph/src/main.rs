@@ -1,4 +1,4 @@
-//! `sph SCENE.toml`: runs a scene and writes frames, figures, pictures and plots.
+//! `sph SCENE.toml`: runs a scene and writes frames, figures, side views and plots.
 
 use clap::Parser;
 use octocell_sph::run::{plot, run, RunOptions};
@@ -71,7 +71,7 @@ fn main() -> ExitCode {
                 summary.steps, summary.particles, summary.wall_seconds, summary.search_seconds, summary.effects
             );
             println!("wrote {}/frames.csv{}", out.display(), if options.frame_every > 0 { ", frames.xyz" } else { "" });
-            for p in &summary.pictures {
+            for p in &summary.side_views {
                 println!("side view {}", p.display());
             }
             if !args.no_plot {

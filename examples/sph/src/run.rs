@@ -1,4 +1,4 @@
-//! A whole run: frames, figures, pictures.
+//! A whole run: frames, figures, side views.
 
 use crate::geometry::FLUID;
 use crate::output::{side_view, FrameWriter, Table};
@@ -28,7 +28,8 @@ pub struct Summary {
     pub search_seconds: f64,
     pub frames: Vec<FrameRecord>,
     pub effects: Vec<&'static str>,
-    pub pictures: Vec<PathBuf>,
+    /// The side views written (the frames of `output.pictures`), for plot.py to draw.
+    pub side_views: Vec<PathBuf>,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -273,7 +274,7 @@ pub fn run(scene: Scene, options: &RunOptions) -> Result<Summary, Box<dyn std::e
         if scene.output.pictures.contains(&frame) {
             let path = options.out.join(format!("frame_{frame:04}.csv"));
             side_view(&path, &s, &moving, &scene.output.view, view_bounds)?;
-            summary.pictures.push(path);
+            summary.side_views.push(path);
         }
         if !finite {
             return Err(format!("frame {frame}: a position or velocity is not finite").into());
