@@ -4,7 +4,7 @@ use crate::error::Error;
 use crate::memory::vec_bytes;
 use crate::options::{Algorithm, Layout, Options};
 use crate::output::layout::SortScratch;
-use crate::search::PairSink;
+use crate::search::{each_sorted_pair, HitRows, PairSink};
 use std::ops::ControlFlow;
 
 /// One pair as handed to a visitor: r_ij = x_j - x_i + shift . box is `vector`.
@@ -185,23 +185,48 @@ impl PairBuffers {
     }
 
     /// Appends one row; false (with `failure` set) when there is no room and none can be made.
+    /// One comparison per row: `room` is within the capacity of every wanted column, so the
+    /// columns are written without `Vec::push`'s own checks (one per column, and the reloads
+    /// of each column's length they force between the stores).
     #[inline(always)]
     #[must_use]
+    #[allow(unsafe_code)]
     fn push(&mut self, i: u32, j: u32, shift: [i32; 3], vector: [f64; 3], d: f64) -> bool {
-        if self.pairs.len() == self.room && !self.grow() {
+        let len = self.pairs.len();
+        if len == self.room && !self.grow() {
             return false;
         }
-        self.pairs.push([i, j]);
-        if self.wanted.shifts {
-            self.shifts.push(shift);
-        }
-        if self.wanted.distances {
-            self.distances.push(d);
-        }
-        if self.wanted.vectors {
-            self.vectors.push(vector);
+        debug_assert!(len < self.capacity());
+        // SAFETY: `len < room <= capacity()`, the smallest capacity of a wanted column, and
+        // every wanted column holds `len` rows (they grow together).
+        unsafe {
+            write_row(&mut self.pairs, len, [i, j]);
+            if self.wanted.shifts {
+                write_row(&mut self.shifts, len, shift);
+            }
+            if self.wanted.distances {
+                write_row(&mut self.distances, len, d);
+            }
+            if self.wanted.vectors {
+                write_row(&mut self.vectors, len, vector);
+            }
         }
         true
+    }
+}
+
+/// Writes row `len` of `column` and makes it part of the column.
+///
+/// # Safety
+/// `len` is the column's length and below its capacity.
+#[inline(always)]
+#[allow(unsafe_code)]
+unsafe fn write_row<T>(column: &mut Vec<T>, len: usize, value: T) {
+    debug_assert!(column.len() == len && len < column.capacity());
+    // SAFETY: the caller's.
+    unsafe {
+        column.as_mut_ptr().add(len).write(value);
+        column.set_len(len + 1);
     }
 }
 
@@ -214,6 +239,10 @@ fn for_column<T>(v: &mut Vec<T>, wanted: bool) {
 }
 
 impl PairSink for PairBuffers {
+    fn wants_geometry(&self) -> bool {
+        self.wanted.distances || self.wanted.vectors
+    }
+
     #[inline(always)]
     fn pair(&mut self, i: u32, j: u32, shift: [i32; 3], vector: [f64; 3], d2: f64) -> ControlFlow<()> {
         let d = if self.wanted.distances { distance(d2, vector) } else { 0.0 };
@@ -224,6 +253,66 @@ impl PairSink for PairBuffers {
             && !self.push(j, i, [-shift[0], -shift[1], -shift[2]], [-vector[0], -vector[1], -vector[2]], d)
         {
             return ControlFlow::Break(());
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// The rows of a block written at once where they fit without growing (the rows and their
+    /// order are those of [`pair`](PairSink::pair) called for each).
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    fn sorted_rows(&mut self, si: u32, i: u32, rows: &HitRows) -> ControlFlow<()> {
+        let w = self.wanted;
+        let len = self.pairs.len();
+        let count = rows.len << w.full as usize;
+        if count > self.room - len {
+            return each_sorted_pair(self, si, i, rows);
+        }
+        let at = |k: usize| if w.full { len + 2 * k } else { len + k };
+        // SAFETY: rows len..len + count are below `room`, within every wanted column's
+        // capacity, and every wanted column holds `len` rows.
+        unsafe {
+            let pairs = self.pairs.as_mut_ptr();
+            for k in 0..rows.len {
+                pairs.add(at(k)).write([i, rows.j[k]]);
+                if w.full {
+                    pairs.add(at(k) + 1).write([rows.j[k], i]);
+                }
+            }
+            self.pairs.set_len(len + count);
+            if w.shifts {
+                let shifts = self.shifts.as_mut_ptr();
+                for k in 0..rows.len {
+                    let s = rows.shift[k];
+                    shifts.add(at(k)).write(s);
+                    if w.full {
+                        shifts.add(at(k) + 1).write([-s[0], -s[1], -s[2]]);
+                    }
+                }
+                self.shifts.set_len(len + count);
+            }
+            if w.distances {
+                let distances = self.distances.as_mut_ptr();
+                for k in 0..rows.len {
+                    let d = distance(rows.d2[k], rows.vector[k]);
+                    distances.add(at(k)).write(d);
+                    if w.full {
+                        distances.add(at(k) + 1).write(d);
+                    }
+                }
+                self.distances.set_len(len + count);
+            }
+            if w.vectors {
+                let vectors = self.vectors.as_mut_ptr();
+                for k in 0..rows.len {
+                    let r = rows.vector[k];
+                    vectors.add(at(k)).write(r);
+                    if w.full {
+                        vectors.add(at(k) + 1).write([-r[0], -r[1], -r[2]]);
+                    }
+                }
+                self.vectors.set_len(len + count);
+            }
         }
         ControlFlow::Continue(())
     }

@@ -6,7 +6,7 @@
 use crate::cutoffs::{CutoffRule, SortedCutoffs};
 use crate::options::Options;
 use crate::output::ghosts::ghost_is_above;
-use crate::search::{owned_points, PairSink};
+use crate::search::{each_sorted_pair, owned_points, HitRows, PairSink};
 use std::ops::ControlFlow;
 
 /// The rules of one call: the ghost boundary the leaf loop also takes, `newton`, and the
@@ -47,6 +47,11 @@ pub(crate) struct RuleSink<'a, 'c, S> {
 }
 
 impl<S: PairSink> PairSink for RuleSink<'_, '_, S> {
+    /// The cutoffs per pair test the squared distance, and the ghost rule orients by the vector.
+    fn wants_geometry(&self) -> bool {
+        self.rule.cutoffs.is_some() || self.rule.owned != u32::MAX || self.inner.wants_geometry()
+    }
+
     #[inline(always)]
     fn pair(&mut self, i: u32, j: u32, shift: [i32; 3], r: [f64; 3], d2: f64) -> ControlFlow<()> {
         if let Some(cutoffs) = self.rule.cutoffs {
@@ -75,6 +80,15 @@ impl<S: PairSink> PairSink for RuleSink<'_, '_, S> {
             return ControlFlow::Continue(());
         }
         self.ghost_rule(i, j, shift, r, d2)
+    }
+
+    /// Without cutoffs per pair and without ghosts every pair passes: the rows go on at once.
+    #[inline(always)]
+    fn sorted_rows(&mut self, si: u32, i: u32, rows: &HitRows) -> ControlFlow<()> {
+        if self.rule.cutoffs.is_none() && self.rule.owned == u32::MAX {
+            return self.inner.sorted_rows(si, i, rows);
+        }
+        each_sorted_pair(self, si, i, rows)
     }
 }
 

@@ -8,7 +8,7 @@ use crate::geometry::binning::Binning;
 use crate::geometry::simulation_box::Basis;
 use crate::memory::vec_bytes;
 use crate::search::lanes::{lane_mask, Limit, Simd, LANES};
-use crate::search::{input_shift, norm2, pair_vector, PairSink, BLOCK};
+use crate::search::{input_shift, norm2, pair_vector, HitRows, PairSink, BLOCK};
 use std::ops::{ControlFlow, Range};
 
 /// The points of a leaf and of its half-stencil neighbours gathered in one contiguous run:
@@ -42,6 +42,9 @@ pub(crate) struct Neighborhood {
     neighbors: Vec<(u32, [i32; 3])>,
     /// The leaf set's scratch from leaf to leaf (the coarser cells of leaves at several levels).
     cache: CoarseCells,
+    /// The pairs of one block of candidates, handed to the sink at once (taken out of the
+    /// neighbourhood during a search; made at the first).
+    rows: Option<Box<HitRows>>,
     /// Distance tests and leaf visits (a leaf and each of its neighbours) since the last
     /// `reset_counts`.
     pub tests: u64,
@@ -138,6 +141,7 @@ impl Neighborhood {
             + vec_bytes(&self.rho)
             + vec_bytes(&self.shift)
             + vec_bytes(&self.neighbors)
+            + self.rows.as_ref().map_or(0, |_| std::mem::size_of::<HitRows>())
     }
 }
 
@@ -170,18 +174,23 @@ pub(crate) fn search_leaves<L: LeafSet, S: PairSink>(
     neighborhood: &mut Neighborhood,
     sink: &mut S,
 ) -> ControlFlow<()> {
-    if set.sorted().rho.is_empty() {
-        search_leaves_on::<false, L, S>(binning, set, owned, leaves, neighborhood, sink)
-    } else {
-        search_leaves_on::<true, L, S>(binning, set, owned, leaves, neighborhood, sink)
+    // Four builds: with or without reach radii, and with or without the pair's vector and
+    // squared distance, which a list of indices and shifts never reads (computing them took a
+    // fifth of a dense search's time).
+    match (set.sorted().rho.is_empty(), sink.wants_geometry()) {
+        (true, true) => search_leaves_on::<false, true, L, S>(binning, set, owned, leaves, neighborhood, sink),
+        (true, false) => search_leaves_on::<false, false, L, S>(binning, set, owned, leaves, neighborhood, sink),
+        (false, true) => search_leaves_on::<true, true, L, S>(binning, set, owned, leaves, neighborhood, sink),
+        (false, false) => search_leaves_on::<true, false, L, S>(binning, set, owned, leaves, neighborhood, sink),
     }
 }
 
 /// `search_leaves` with one limit for every candidate, or (`REACH`) the reach radii of the
-/// points, on the best path of the CPU.
+/// points, handing the sink each pair's vector and squared distance (`GEOMETRY`) or zeros, on
+/// the best path of the CPU.
 #[allow(unsafe_code)]
 #[inline(always)]
-fn search_leaves_on<const REACH: bool, L: LeafSet, S: PairSink>(
+fn search_leaves_on<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: PairSink>(
     binning: &Binning,
     set: &L,
     owned: u32,
@@ -193,14 +202,18 @@ fn search_leaves_on<const REACH: bool, L: LeafSet, S: PairSink>(
     match Simd::detect() {
         // SAFETY: `detect` returns a path only where the CPU has its features.
         Simd::Avx512 => {
-            return unsafe { x86::search_leaves_avx512::<REACH, L, S>(binning, set, owned, leaves, neighborhood, sink) }
+            return unsafe {
+                x86::search_leaves_avx512::<REACH, GEOMETRY, L, S>(binning, set, owned, leaves, neighborhood, sink)
+            }
         }
         Simd::Avx2 => {
-            return unsafe { x86::search_leaves_avx2::<REACH, L, S>(binning, set, owned, leaves, neighborhood, sink) }
+            return unsafe {
+                x86::search_leaves_avx2::<REACH, GEOMETRY, L, S>(binning, set, owned, leaves, neighborhood, sink)
+            }
         }
         Simd::Portable => {}
     }
-    search_leaves_with::<REACH, L, S>(Simd::Portable, binning, set, owned, leaves, neighborhood, sink)
+    search_leaves_with::<REACH, GEOMETRY, L, S>(Simd::Portable, binning, set, owned, leaves, neighborhood, sink)
 }
 
 /// `search_leaves` compiled with the features of each path.
@@ -209,7 +222,7 @@ mod x86 {
     use super::*;
 
     #[target_feature(enable = "avx512f")]
-    pub fn search_leaves_avx512<const REACH: bool, L: LeafSet, S: PairSink>(
+    pub fn search_leaves_avx512<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: PairSink>(
         binning: &Binning,
         set: &L,
         owned: u32,
@@ -217,11 +230,11 @@ mod x86 {
         neighborhood: &mut Neighborhood,
         sink: &mut S,
     ) -> ControlFlow<()> {
-        search_leaves_with::<REACH, L, S>(Simd::Avx512, binning, set, owned, leaves, neighborhood, sink)
+        search_leaves_with::<REACH, GEOMETRY, L, S>(Simd::Avx512, binning, set, owned, leaves, neighborhood, sink)
     }
 
     #[target_feature(enable = "avx2")]
-    pub fn search_leaves_avx2<const REACH: bool, L: LeafSet, S: PairSink>(
+    pub fn search_leaves_avx2<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: PairSink>(
         binning: &Binning,
         set: &L,
         owned: u32,
@@ -229,13 +242,13 @@ mod x86 {
         neighborhood: &mut Neighborhood,
         sink: &mut S,
     ) -> ControlFlow<()> {
-        search_leaves_with::<REACH, L, S>(Simd::Avx2, binning, set, owned, leaves, neighborhood, sink)
+        search_leaves_with::<REACH, GEOMETRY, L, S>(Simd::Avx2, binning, set, owned, leaves, neighborhood, sink)
     }
 }
 
 /// The leaf loop on path `simd` (inlined into each compiled path).
 #[inline(always)]
-fn search_leaves_with<const REACH: bool, L: LeafSet, S: PairSink>(
+fn search_leaves_with<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: PairSink>(
     simd: Simd,
     binning: &Binning,
     set: &L,
@@ -260,6 +273,7 @@ fn search_leaves_with<const REACH: bool, L: LeafSet, S: PairSink>(
     let mut neighbors = std::mem::take(&mut neighborhood.neighbors);
     let mut cache = std::mem::take(&mut neighborhood.cache);
     cache.clear();
+    let mut rows = neighborhood.rows.take().unwrap_or_default();
     for a in leaves {
         let ra = sorted.range(a);
         if ra.is_empty() {
@@ -316,7 +330,15 @@ fn search_leaves_with<const REACH: bool, L: LeafSet, S: PairSink>(
                 let from = if first_batch { si - ra.start + 1 } else { 0 };
                 let run = if si < a_owned { from..total } else { own..owned_candidates };
                 neighborhood.tests += run.len() as u64;
-                point_against_candidates::<REACH, S>(sorted, si, neighborhood, run, limit, simd, sink)?;
+                point_against_candidates::<REACH, GEOMETRY, S>(
+                    sorted,
+                    si,
+                    neighborhood,
+                    run,
+                    (limit, simd),
+                    &mut rows,
+                    sink,
+                )?;
             }
             next = end;
             if next >= neighbors.len() {
@@ -326,6 +348,7 @@ fn search_leaves_with<const REACH: bool, L: LeafSet, S: PairSink>(
     }
     neighborhood.neighbors = neighbors;
     neighborhood.cache = cache;
+    neighborhood.rows = Some(rows);
     ControlFlow::Continue(())
 }
 
@@ -381,31 +404,31 @@ fn cull_neighbors<const REACH: bool>(
 /// Sorted point `si` against the gathered candidates in `run`: the unshifted ones, then those
 /// seen through periodic faces.
 #[inline(always)]
-fn point_against_candidates<const REACH: bool, S: PairSink>(
+fn point_against_candidates<const REACH: bool, const GEOMETRY: bool, S: PairSink>(
     sorted: &SortedPoints,
     si: usize,
     c: &Neighborhood,
     run: Range<usize>,
-    limit: f64,
-    simd: Simd,
+    (limit, simd): (f64, Simd),
+    rows: &mut HitRows,
     sink: &mut S,
 ) -> ControlFlow<()> {
     let split = c.shifted.clamp(run.start, run.end);
-    point_against_run::<false, REACH, S>(sorted, si, c, run.start..split, limit, simd, sink)?;
-    point_against_run::<true, REACH, S>(sorted, si, c, split..run.end, limit, simd, sink)
+    point_against_run::<false, REACH, GEOMETRY, S>(sorted, si, c, run.start..split, (limit, simd), rows, sink)?;
+    point_against_run::<true, REACH, GEOMETRY, S>(sorted, si, c, split..run.end, (limit, simd), rows, sink)
 }
 
 /// Point `si` against candidates `run`, all unshifted or all shifted (`SHIFTED`), `LANES` at a
 /// time (the columns are padded so that the last lanes can be read), within `limit` or, with
 /// `REACH`, within the sum of the two reach radii.
 #[inline(always)]
-fn point_against_run<const SHIFTED: bool, const REACH: bool, S: PairSink>(
+fn point_against_run<const SHIFTED: bool, const REACH: bool, const GEOMETRY: bool, S: PairSink>(
     sorted: &SortedPoints,
     si: usize,
     c: &Neighborhood,
     run: Range<usize>,
-    limit: f64,
-    simd: Simd,
+    (limit, simd): (f64, Simd),
+    rows: &mut HitRows,
     sink: &mut S,
 ) -> ControlFlow<()> {
     let xi = sorted.point(si);
@@ -457,16 +480,27 @@ fn point_against_run<const SHIFTED: bool, const REACH: bool, S: PairSink>(
             }
         }
         hits &= u64::MAX >> (BLOCK - len);
-        while hits != 0 {
-            let k = hits.trailing_zeros() as usize;
-            hits &= hits - 1;
-            let m = start + k;
-            let sj = c.slot[m] as usize;
-            let shift = if SHIFTED { c.shift[m - c.shifted] } else { [0; 3] };
-            // The same operations as the lanes': the same bits.
-            let r = vector(m);
-            let slots = [si as u32, sj as u32];
-            sink.sorted_pair(slots, i, sorted.order[sj], input_shift(image, si, sj, shift), r, norm2(r))?;
+        if hits != 0 {
+            // The accepted candidates into rows, then to the sink at once.
+            let mut n = 0;
+            while hits != 0 {
+                let k = hits.trailing_zeros() as usize;
+                hits &= hits - 1;
+                let m = start + k;
+                let sj = c.slot[m] as usize;
+                let shift = if SHIFTED { c.shift[m - c.shifted] } else { [0; 3] };
+                rows.slot[n] = sj as u32;
+                rows.j[n] = sorted.order[sj];
+                rows.shift[n] = input_shift(image, si, sj, shift);
+                if GEOMETRY {
+                    // The same operations as the lanes': the same bits.
+                    let r = vector(m);
+                    (rows.vector[n], rows.d2[n]) = (r, norm2(r));
+                }
+                n += 1;
+            }
+            rows.len = n;
+            sink.sorted_rows(si as u32, i, rows)?;
         }
         start += len;
     }

@@ -22,6 +22,12 @@ pub(crate) fn owned_points(points: usize, ghosts: usize) -> u32 {
 
 /// Receives each pair found: original indices, shift of the input positions, r_ij, |r_ij|^2.
 pub(crate) trait PairSink {
+    /// Whether the sink reads a pair's vector and squared distance; where it does not, the
+    /// leaf-pair search hands it zeros instead of computing them again for each pair found.
+    fn wants_geometry(&self) -> bool {
+        true
+    }
+
     fn pair(&mut self, i: u32, j: u32, shift: [i32; 3], vector: [f64; 3], d2: f64) -> ControlFlow<()>;
 
     /// [`pair`](Self::pair) from the leaf-pair search, which also gives the points' sorted
@@ -39,6 +45,52 @@ pub(crate) trait PairSink {
         let _ = slots;
         self.pair(i, j, shift, vector, d2)
     }
+
+    /// The `rows` found for point `i` (sorted slot `si`), in order: as many
+    /// [`sorted_pair`](Self::sorted_pair)s unless the sink can take them at once.
+    #[inline(always)]
+    fn sorted_rows(&mut self, si: u32, i: u32, rows: &HitRows) -> ControlFlow<()> {
+        each_sorted_pair(self, si, i, rows)
+    }
+}
+
+/// The pairs of one point found in one block of candidates (at most `BLOCK`), gathered by the
+/// leaf-pair search before it hands them over at once: the sink's checks (room, rules, wanted
+/// columns) then run once per block, not once per pair, and the rows are written with the
+/// list's length in a register (pushed one by one, each push reloaded and stored it).
+#[derive(Debug)]
+pub(crate) struct HitRows {
+    pub len: usize,
+    /// The sorted slot of each pair's j, its original index, and the input shift.
+    pub slot: [u32; BLOCK],
+    pub j: [u32; BLOCK],
+    pub shift: [[i32; 3]; BLOCK],
+    /// r_ij and |r_ij|^2, where the sink wants them ([`PairSink::wants_geometry`]); zeros
+    /// otherwise.
+    pub vector: [[f64; 3]; BLOCK],
+    pub d2: [f64; BLOCK],
+}
+
+impl Default for HitRows {
+    fn default() -> Self {
+        HitRows {
+            len: 0,
+            slot: [0; BLOCK],
+            j: [0; BLOCK],
+            shift: [[0; 3]; BLOCK],
+            vector: [[0.0; 3]; BLOCK],
+            d2: [0.0; BLOCK],
+        }
+    }
+}
+
+/// [`PairSink::sorted_rows`] one pair at a time.
+#[inline(always)]
+pub(crate) fn each_sorted_pair<S: PairSink + ?Sized>(sink: &mut S, si: u32, i: u32, rows: &HitRows) -> ControlFlow<()> {
+    for k in 0..rows.len {
+        sink.sorted_pair([si, rows.slot[k]], i, rows.j[k], rows.shift[k], rows.vector[k], rows.d2[k])?;
+    }
+    ControlFlow::Continue(())
 }
 
 /// The vector between two wrapped points under a leaf-level shift vector `v`, computed as
