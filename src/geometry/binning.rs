@@ -120,35 +120,19 @@ impl Binning {
         tile: u32,
         parallel: bool,
     ) -> Result<(), Error> {
-        validate(points, cutoff)?;
+        validate_cutoff(points.len(), cutoff)?;
         if !(1..=MAX_LEAF_DIVISIONS).contains(&divisions) {
             return Err(Error::InvalidLeafDivisions(divisions));
         }
         let basis = Basis::new(simbox)?;
         let periodic = basis.periodic;
 
-        let scale = basis.coordinate_scale(points);
+        // One pass: the points are finite, their coordinate scale, and the extent of open axes
+        // (measured from the lowest point).
+        let Extent { lowest, highest, scale } = extent(points, &basis)?;
         // The reach of the cutoff; leaves are a `divisions`-th of it.
         let reach_side = cutoff * (1.0 + LEAF_MARGIN_RELATIVE) + LEAF_MARGIN_ABSOLUTE * scale;
         let leaf_side = reach_side / divisions as f64;
-
-        // Fractional coordinates; open axes are measured from the lowest point. The columns
-        // keep their length from call to call (`resize_exact` below writes only new entries:
-        // emptied first, they were written twice, 5 MB for 100,000 points).
-        let mut lowest = [f64::INFINITY; 3];
-        let mut highest = [f64::NEG_INFINITY; 3];
-        // (Only open axes need the extent: a fully periodic box skips this pass.)
-        if !periodic.iter().all(|&p| p) {
-            for p in points {
-                let s = basis.fractional(*p);
-                for k in 0..3 {
-                    if !periodic[k] {
-                        lowest[k] = lowest[k].min(s[k]);
-                        highest[k] = highest[k].max(s[k]);
-                    }
-                }
-            }
-        }
 
         let mut dims = [1u32; 3];
         let mut reach = [divisions as i32; 3];
@@ -324,15 +308,83 @@ pub(crate) fn squared_limit(cutoff2: f64, inclusive: bool) -> f64 {
 /// The checks of every search: a finite positive cutoff whose square is a normal double, a
 /// point count the indices address, finite coordinates.
 pub(crate) fn validate(points: &[[f64; 3]], cutoff: f64) -> Result<(), Error> {
+    validate_cutoff(points.len(), cutoff)?;
+    first_non_finite(points)
+}
+
+/// The cutoff, and the number of points, without reading the points.
+fn validate_cutoff(points: usize, cutoff: f64) -> Result<(), Error> {
     if !(cutoff.is_finite() && cutoff > 0.0) {
         return Err(Error::InvalidCutoff(cutoff));
     }
     if !(MIN_CUTOFF..=MAX_CUTOFF).contains(&cutoff) {
         return Err(Error::CutoffOutOfRange(cutoff));
     }
-    if points.len() >= u32::MAX as usize {
-        return Err(Error::TooManyPoints(points.len()));
+    if points >= u32::MAX as usize {
+        return Err(Error::TooManyPoints(points));
     }
+    Ok(())
+}
+
+/// What the binning reads from the points before it bins them.
+struct Extent {
+    /// The lowest and highest fractional coordinate along each open axis (infinite on
+    /// periodic ones).
+    lowest: [f64; 3],
+    highest: [f64; 3],
+    /// [`Basis::coordinate_scale`].
+    scale: f64,
+}
+
+/// The extent of the points on the open axes of `basis` and their coordinate scale, in one
+/// pass, or the error of the first coordinate that is not finite. Four points at a time into
+/// four sets of accumulators: a single running maximum is a chain of dependent instructions
+/// (the three passes this replaced took a tenth of a sparse search).
+fn extent(points: &[[f64; 3]], basis: &Basis) -> Result<Extent, Error> {
+    const WAYS: usize = 4;
+    let open: [bool; 3] = basis.periodic.map(|p| !p);
+    let any_open = open.contains(&true);
+    let mut lowest = [[f64::INFINITY; 3]; WAYS];
+    let mut highest = [[f64::NEG_INFINITY; 3]; WAYS];
+    let mut largest = [0.0f64; WAYS];
+    // 0 * x is 0 for a finite x and NaN otherwise: any NaN in the sum marks a bad point.
+    let mut finite = [0.0f64; WAYS];
+    let chunks = points.chunks_exact(WAYS);
+    let rest = chunks.remainder();
+    let mut add = |w: usize, p: &[f64; 3]| {
+        for k in 0..3 {
+            finite[w] += 0.0 * p[k];
+            largest[w] = largest[w].max(p[k].abs());
+        }
+        if any_open {
+            let s = basis.fractional(*p);
+            for k in 0..3 {
+                if open[k] {
+                    lowest[w][k] = lowest[w][k].min(s[k]);
+                    highest[w][k] = highest[w][k].max(s[k]);
+                }
+            }
+        }
+    };
+    for four in chunks {
+        for (w, p) in four.iter().enumerate() {
+            add(w, p);
+        }
+    }
+    for p in rest {
+        add(0, p);
+    }
+    if finite.iter().any(|f| f.is_nan()) {
+        first_non_finite(points)?;
+    }
+    let rows = (0..3).filter(|&k| basis.periodic[k]).flat_map(|k| basis.rows[k]);
+    let scale = rows.fold(largest.iter().fold(0.0f64, |m, &v| m.max(v)), |m, v| m.max(v.abs()));
+    let fold = |a: [[f64; 3]; WAYS], f: fn(f64, f64) -> f64| [0, 1, 2].map(|k| a.iter().map(|w| w[k]).fold(a[0][k], f));
+    Ok(Extent { lowest: fold(lowest, f64::min), highest: fold(highest, f64::max), scale })
+}
+
+/// The error of the first coordinate that is not finite, if any.
+fn first_non_finite(points: &[[f64; 3]]) -> Result<(), Error> {
     for (index, p) in points.iter().enumerate() {
         for (axis, &value) in p.iter().enumerate() {
             if !value.is_finite() {
