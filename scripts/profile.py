@@ -33,56 +33,69 @@ def floor_section(timing):
     number = lambda pattern: float(re.search(pattern, timing).group(1))
     tests, bytes_per_pair = number(r"per pair: ([0-9.]+) candidates"), number(r"tested, ([0-9]+) bytes")
     ns, visitor_ns = number(r"bytes written, ([0-9.]+) ns"), number(r"\(visitor ([0-9.]+) ns\)")
+    whole_ms, pairs_only_ms = number(r"shifts stored: +([0-9.]+) ms"), number(r"no shifts: +([0-9.]+) ms")
+    shift_ns = ns * (whole_ms - pairs_only_ms) / whole_ms
     store_ns, gbs = number(r"GB/s, ([0-9.]+) ns per pair"), number(r"\(([0-9.]+) GB/s")
+    path = re.search(r"on the (\w+) path", timing).group(1)
+    lanes = {"Avx512": 8, "Avx2": 4}.get(path, 1)
     ghz = cpu_ghz()
-    # One 8-lane group: 3 loads, 3 subtractions, 3 products, 2 sums, a compare and a mask move,
-    # about 4 cycles on a core that issues 4 per cycle: 2 tests per cycle.
-    tests_per_ns = 2.0 * ghz
+    # One register of candidates: 3 loads, 3 subtractions, 3 products, 2 sums, a compare and a
+    # mask move, 13 instructions on a core that issues 4 per cycle.
+    tests_per_ns = lanes / (13 / 4) * ghz
     test_ns = tests / tests_per_ns
     return [
         "## The floor", "",
-        f"What this CPU allows, per pair of the half list, beside what the search spends "
-        f"(CPU at {ghz:.1f} GHz as `lscpu` names it; AVX-512, 8 doubles per register):", "",
+        f"What this CPU allows, per pair of the half list, beside what the search spends (CPU at {ghz:.2f} GHz; "
+        f"the {path} path, {lanes} doubles per register):", "",
         "| per pair | measured | what the CPU allows | how far |", "|---|---|---|---|",
         f"| candidates tested | {tests:.2f} | 2.1 with 4x4 clusters and bounding-box culling (GROMACS nbnxm's count for "
         f"this liquid, ANCHORS.md); 1 for an exact list | {tests / 2.1:.1f}x the cluster count |",
         f"| time of the tests | not separable (estimated {test_ns:.2f} ns: {tests:.2f} tests at about "
-        f"{tests_per_ns:.0f} per ns, an 8-lane group every 4 cycles) | {2.1 / tests_per_ns:.2f} ns with clusters | |",
-        f"| search without storing (the visitor) | {visitor_ns:.2f} ns | {test_ns:.2f} ns, the tests alone | "
-        f"{visitor_ns / test_ns:.0f}x |",
+        f"{tests_per_ns:.1f} per ns, a register of {lanes} every 13/4 cycles) | {2.1 / tests_per_ns:.2f} ns with "
+        f"clusters | |",
+        f"| search handing each pair to a closure that keeps nothing (the visitor; its vector computed) | "
+        f"{visitor_ns:.2f} ns | {test_ns:.2f} ns, the tests alone | {visitor_ns / test_ns:.1f}x |",
         f"| bytes written | {bytes_per_pair:.0f} (i and j as u32, the shift as 3 i32) | 8 (i, j) to 12 (a compact "
         f"shift index) | |",
-        f"| time of the stores | {ns - visitor_ns:.2f} ns (whole search minus the visitor) | {store_ns:.2f} ns: the same "
-        f"bytes written in a plain loop ({gbs:.1f} GB/s) | {(ns - visitor_ns) / store_ns:.1f}x |",
+        f"| time of storing the shifts, 12 of the 20 bytes | {shift_ns:.2f} ns (the search with shifts minus the "
+        f"search without) | {store_ns * 12 / 20:.2f} ns: 12 bytes of the plain loop below | "
+        f"{shift_ns / (store_ns * 12 / 20):.1f}x |",
+        f"| time of all the stores | not separable (the visitor hands the closure what a list stores) | {store_ns:.2f} "
+        f"ns: the same bytes written in a plain loop ({gbs:.1f} GB/s) | |",
         f"| ns per pair, whole search | {ns:.2f} | about {test_ns * 2.1 / tests + store_ns:.2f} (cluster tests and the "
         f"store floor) | {ns / (test_ns * 2.1 / tests + store_ns):.1f}x |", "",
-        f"Read from the table: the search tests {tests / 2.1:.1f}x the candidates a cluster list would; "
-        f"without storing anything it spends {visitor_ns / test_ns:.0f}x what its tests alone would cost, so "
-        f"the time goes to the work around the tests (per point and per leaf: runs, masks, emitting each "
-        f"pair through the sink) more than to the tests; and storing the rows costs "
-        f"{(ns - visitor_ns) / store_ns:.1f}x what writing the same bytes in a plain loop does. Clusters with "
-        f"bounding boxes (fewer candidates, and a test per cluster pair instead of per point) and rows written "
-        f"in blocks attack all three.", ""]
+        f"Read from the table: the search tests {tests / 2.1:.1f}x the candidates a cluster list would; handing "
+        f"the pairs to a closure that keeps nothing, it spends {visitor_ns / test_ns:.1f}x what its tests alone "
+        f"would cost, so most of the time goes to the work around the tests (per point and per leaf: gathering "
+        f"the runs, the masks, the accepted pairs' rows); storing the shifts costs {shift_ns:.2f} ns per pair, "
+        f"{shift_ns / (store_ns * 12 / 20):.1f}x writing their bytes in a plain loop. The rows are written a block of "
+        f"candidates at a time (`HitRows`), so the list's checks run once per block. Clusters with bounding boxes "
+        f"(fewer candidates, and a test per cluster pair instead of per point) attack the rest.", ""]
 
 
 def cpu_ghz():
+    """The clock lscpu names, or else the kernel's current figure (virtual machines name none)."""
     import re
     text = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
     found = re.search(r"@ ([0-9.]+)GHz", text)
-    return float(found.group(1)) if found else 2.0
+    if found:
+        return float(found.group(1))
+    with open("/proc/cpuinfo") as f:
+        found = re.search(r"cpu MHz\s*:\s*([0-9.]+)", f.read())
+    return float(found.group(1)) / 1000 if found else 2.0
 
 
 def main():
-    subprocess.run(["cargo", "build", "--release", "--quiet", "-p", "octocell-tools", "--bin", "profile_dense", "--bin",
-                    "bench_native"], cwd=ROOT, check=True)
-    timing = subprocess.run([os.path.join(ROOT, "target/release/profile_dense")], check=True,
+    subprocess.run(["cargo", "build", "--profile", "lto", "--quiet", "-p", "octocell-tools", "--bin", "profile_dense",
+                    "--bin", "bench_native"], cwd=ROOT, check=True)
+    timing = subprocess.run([os.path.join(ROOT, "target/lto/profile_dense")], check=True,
                             capture_output=True, text=True).stdout.strip()
     sys.path.insert(0, os.path.join(ROOT, "scripts"))
     import benchmarks
     work = tempfile.mkdtemp(prefix="octocell-profile-")
     benchmarks.write_system(work, *benchmarks.dense(32768), 2.5)
     data = os.path.join(work, "perf.data")
-    subprocess.run(["perf", "record", "-q", "-o", data, os.path.join(ROOT, "target/release/bench_native"),
+    subprocess.run(["perf", "record", "-q", "-o", data, os.path.join(ROOT, "target/lto/bench_native"),
                     work, "octree", "1", "60"], check=True, capture_output=True)
     report = subprocess.run(["perf", "report", "-i", data, "--no-children", "--stdio", "--sort", "symbol"],
                             check=True, capture_output=True, text=True).stdout
@@ -106,9 +119,9 @@ def main():
              "| phase | share of the time |", "|---|---|"]
     lines += [f"| {label} | {share:.1f}% |" for label, share in shares.items()]
     lines += [f"| everything else (allocator, kernel, rayon) | {other:.1f}% |", "",
-              "The leaf loop's share holds the distance tests (8 candidates per AVX-512 instruction on this "
-              "CPU, `src/search/lanes.rs`), the bit masks of accepted candidates, and storing the pairs; the "
-              "timings above separate the storing by difference.", ""]
+              "The leaf loop's share holds the distance tests (`src/search/lanes.rs`, the path named above), the "
+              "bit masks of accepted candidates, and storing the pairs; the timings above separate the storing "
+              "by difference.", ""]
     lines += floor_section(timing)
     with open(os.path.join(ROOT, "docs", "profile.md"), "w") as f:
         f.write("\n".join(lines))

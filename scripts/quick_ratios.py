@@ -9,7 +9,7 @@ A quicker companion of scripts/benchmarks.py (which times every peer and writes
 docs/benchmarks.md): only the native codes and LAMMPS, but in interleaved rounds, so that a
 machine whose speed drifts by 2x from minute to minute still gives ratios measured side by side.
 Each round runs every code once per system (octocell's octree, grid and AUTO natively through
-tools/src/bin/bench_native.rs, one thread, a half list with shifts, 5 calls on one kept search;
+tools/src/bin/bench_native.rs, one thread, a half list with shifts, 5 to 100 calls on one kept search (`CALLS`);
 linkcell 0.3.11 natively, as fast as its users build it; serial LAMMPS, its Neigh time per
 build); the table gives each code's fastest call over the rounds.
 """
@@ -33,6 +33,9 @@ SYSTEMS = {
     "floor": lambda: (benchmarks.floor_and_sheet(), 1.0),
 }
 CODES = ["octree", "grid", "auto", "linkcell"]
+# Calls per code and round: enough for a small system to reach its steady speed (five calls
+# of the 1,000-point liquid, half a millisecond each, still ran 1.5x slower than the next fifty).
+CALLS = {"dense_1000": 100, "gas_10000": 25, "floor": 8}
 
 
 def fastest_call(native, directory, code, calls=5):
@@ -60,7 +63,8 @@ def main():
         for name in args.systems:
             directory = os.path.join(work, name)
             for code, native in codes:
-                ms, pairs = fastest_call(native, directory, "octree" if code == "baseline" else code)
+                calls = CALLS.get(name, 5)
+                ms, pairs = fastest_call(native, directory, "octree" if code == "baseline" else code, calls)
                 if ms is not None:
                     best[name, code] = min(best.get((name, code), np.inf), ms)
                     best[name, code, "pairs"] = pairs

@@ -4,7 +4,7 @@
 //! visitor that stores nothing; plus the distance tests and the fraction of candidates
 //! accepted. Fastest of 25 rounds taken in turn. `scripts/profile.py` adds perf's breakdown.
 //!
-//! `cargo run --release -p octocell-tools --bin profile_dense`
+//! `cargo run --profile lto -p octocell-tools --bin profile_dense`
 use octocell::{Algorithm, NeighborSearch, Options, SimulationBox};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -68,6 +68,7 @@ fn main() {
     println!("whole search, pairs and shifts stored: {:.2} ms", best[0]);
     println!("pairs stored, no shifts:               {:.2} ms", best[1]);
     println!("visitor, nothing stored:               {:.2} ms ({visited} pairs visited)", best[2]);
+    println!("distance tests on the {:?} path", octocell::Simd::detect());
     println!(
         "storing the output: {:.2} ms ({:.0}%), of which the shifts {:.2} ms",
         best[0] - best[2],
