@@ -95,6 +95,13 @@ def floor_and_sheet(seed=6):
     return points, np.zeros((3, 3)), [False] * 3
 
 
+def slab(n=2000, seed=7):
+    """Periodic in x and y, open in z: a liquid-dense slab of random points, 20 x 20 x 6, in a
+    cell 60 high (the mixed box of the validation's slab, tests/python/validation.py)."""
+    points = rng(seed).random((n, 3)) * [20.0, 20.0, 6.0] + [0, 0, 20.0]
+    return points, np.diag([20.0, 20.0, 60.0]), [True, True, False]
+
+
 def dam_break_frame(workdir, particles=14644, duration=0.25):
     """A real SPH frame: examples/sph's dam break after `duration` seconds. Returns the system
     and the cutoff r_e the simulation searched with (open box)."""
@@ -255,8 +262,9 @@ def write_lammps_data(path, points, rows, periodic, types=None):
     `boundary` command's arguments."""
     types = np.zeros(len(points), dtype=int) if types is None else np.asarray(types)
     n_types = int(types.max()) + 1 if len(types) else 1
-    lo = points.min(0) - 1.0 if not all(periodic) else np.zeros(3)
-    hi = points.max(0) + 1.0 if not all(periodic) else np.diag(rows)
+    # Periodic axes keep their period; open ones reach 1 beyond the points.
+    lo = np.where(periodic, 0.0, points.min(0) - 1.0) if len(points) else np.zeros(3)
+    hi = np.where(periodic, np.diag(rows), points.max(0) + 1.0) if len(points) else np.diag(rows)
     with open(path, "w") as f:
         f.write(f"octocell benchmark\n\n{len(points)} atoms\n{n_types} atom types\n\n")
         for k, axis in enumerate("xyz"):
@@ -276,6 +284,13 @@ def lammps_per_build(text):
     return 1e3 * neigh / builds, pairs, builds
 
 
+def native_calls(n):
+    """Calls of a native code on n points: 15, and more for small inputs, whose first calls run
+    slower than the steady speed (five calls of the 1,000-point liquid ran 1.5x slower than the
+    next fifty)."""
+    return 15 if n >= 10_000 else 100 if n >= 500 else 1000
+
+
 def measure(name, system, cutoff, codes, workdir, timeout):
     directory = os.path.join(workdir, name)
     write_system(directory, *system, cutoff)
@@ -286,7 +301,7 @@ def measure(name, system, cutoff, codes, workdir, timeout):
         elif code in PYTHON_CODES:
             row = run_child([sys.executable, __file__, "--run", code, directory, "5"], timeout)
         else:
-            row = run_child([NATIVE, directory, code, str(threads), "15"], timeout)
+            row = run_child([NATIVE, directory, code, str(threads), str(native_calls(len(system[0])))], timeout)
         row.setdefault("code", code)
         row.setdefault("threads", threads)
         if "ms" in row:
@@ -481,7 +496,7 @@ def performance_targets(by, ratio):
 
     for name, peer, goal in [("dense_1000", "linkcell", 0.6), ("dense_32768", "linkcell", 0.6),
                              ("dense_250047", "linkcell", 0.6), ("gas", "lammps", 0.6),
-                             ("gas_100000", "lammps", 0.6), ("floor", "lammps", 0.5)]:
+                             ("gas_100000", "lammps", 0.6), ("floor", "lammps", 0.5), ("slab", "lammps", 0.5)]:
         system = by.get(name)
         if not system:
             continue
@@ -540,6 +555,7 @@ def main():
                      everything))
         plan.append(("floor", "Floor of wall particles under a falling sheet (open box)", floor_and_sheet(), 1.0,
                      everything))
+        plan.append(("slab", "Slab of 2,000 particles, periodic in x and y, open in z", slab(), 2.5, everything))
         frame, cutoff = dam_break_frame(workdir)
         plan.append(("dam_break", "Dam-break tank, examples/sph frame at t = 0.25 s (14,643 particles)", frame,
                      cutoff, everything))

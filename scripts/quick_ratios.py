@@ -31,11 +31,12 @@ SYSTEMS = {
     "gas_10000": lambda: (benchmarks.gas(10_000, 0.01), 2.5),
     "gas_100000": lambda: (benchmarks.gas(100_000, 0.005), 2.5),
     "floor": lambda: (benchmarks.floor_and_sheet(), 1.0),
+    "slab": lambda: (benchmarks.slab(), 2.5),
 }
 CODES = ["octree", "grid", "auto", "linkcell"]
 # Calls per code and round: enough for a small system to reach its steady speed (five calls
 # of the 1,000-point liquid, half a millisecond each, still ran 1.5x slower than the next fifty).
-CALLS = {"dense_1000": 100, "gas_10000": 25, "floor": 8}
+CALLS = {"dense_1000": 100, "gas_10000": 25, "floor": 8, "slab": 100}
 
 
 def fastest_call(native, directory, code, calls=5):
