@@ -7,8 +7,9 @@ For the dense liquid of scripts/benchmarks.py (jittered simple cubic at density 
 periodic cube, cutoff 2.5, AUTO, one thread), each round makes one raw `octocell_neighbors` call
 through ctypes (the C ABI, its list kept) and one `NeighborList.compute(..., copy=False)` per
 set of quantities (its list kept too), in turn. Prints the fastest of each over the rounds and
-their ratio. The front end's extra work is numpy's: i, j and S are widened from the library's
-32-bit integers to intp, as ASE and vesin return them; d and D are views of library memory.
+their ratio. The front end's extra work is numpy's: i and j are widened from the library's
+32-bit integers to intp (both in one pass), as ASE and vesin return them; S (int32, as vesin
+returns it), d and D are views of library memory.
 """
 import argparse
 import ctypes

@@ -182,6 +182,8 @@ class NeighborList:
         self._lock = threading.Lock()
         self._list = LibraryList()
         self._lent = False  # whether arrays of the last compute view self._list
+        # Shifts as vesin returns them; octocell.neighbor_list asks for ASE's intp.
+        self._shift_dtype = np.int32
         self.cell_bytes = 0
         self.search_bytes = 0
 
@@ -208,9 +210,9 @@ class NeighborList:
         (3 x 3 rows; ignored on open axes) periodic along `periodic` (a bool or 3 bools).
         `quantities` picks from i, j, P (the pairs as N x 2), S (shifts), d (distances), D
         (vectors r_ij = x_j - x_i + S . box), returned in that order. With copy=False the d
-        and D arrays are views of library memory that keep it alive, and the next compute
-        starts a new library list (i, j, P and S are converted to intp, as vesin and ASE
-        return them). `ghosts` > 0: the last `ghosts` points are ghost atoms of a
+        and D arrays, and S, are views of library memory that keep it alive, and the next
+        compute starts a new library list. i, j and P are converted to intp; S is int32, as
+        vesin returns it (octocell.neighbor_list returns it as intp, as ASE does). `ghosts` > 0: the last `ghosts` points are ghost atoms of a
         domain-decomposed code (periodic must be all False): no ghost-ghost pair, owned-ghost
         pairs as (owned, ghost), all of them, or with `newton` only those whose ghost lies
         above the owned point in (z, y, x) order. Raises OctocellError with the library's
@@ -292,18 +294,25 @@ class NeighborList:
             def view(pointer, ctype, shape):
                 if shape[0] == 0 or not pointer:
                     return np.zeros(shape, dtype=np.dtype(ctype))
-                array = owner.view(pointer, ctype, shape)
-                # Integer columns are converted to intp below (a copy anyway); d and D stay
-                # views only with copy=False.
-                return array.copy() if copy and ctype is ctypes.c_double else array
+                return owner.view(pointer, ctype, shape)
+
+            def kept(array):
+                # Columns returned as the library holds them (d, D, int32 shifts) are views
+                # only with copy=False; the others are converted, a copy anyway.
+                return array.copy() if copy else array
 
             out = []
-            pairs = None
+            pairs = columns = None
             if layout != LAYOUT_PER_ATOM and any(q in quantities for q in "ijP"):
                 pairs = view(lst.pairs, ctypes.c_uint32, (n, 2))
+                if "i" in quantities and "j" in quantities:
+                    # Both columns in one pass, each contiguous (two strided passes took 1.5x as long).
+                    columns = pairs.T.astype(np.intp)
             for q in quantities:
                 if q == "o":
                     out.append(view(lst.offsets, ctypes.c_size_t, (len(positions) + 1,)).astype(np.intp))
+                elif q in "ij" and columns is not None:
+                    out.append(columns["ij".index(q)])
                 elif q == "i":
                     out.append(pairs[:, 0].astype(np.intp))
                 elif q == "j":
@@ -312,13 +321,15 @@ class NeighborList:
                 elif q == "P":
                     out.append(pairs.astype(np.intp))
                 elif q == "S":
-                    out.append(view(lst.shifts, ctypes.c_int32, (n, 3)).astype(np.intp))
+                    shifts = view(lst.shifts, ctypes.c_int32, (n, 3))
+                    out.append(kept(shifts) if self._shift_dtype is np.int32 else shifts.astype(self._shift_dtype))
                 elif q == "d":
-                    out.append(view(lst.distances, ctypes.c_double, (n,)))
+                    out.append(kept(view(lst.distances, ctypes.c_double, (n,))))
                 elif q == "D":
-                    out.append(view(lst.vectors, ctypes.c_double, (n, 3)))
+                    out.append(kept(view(lst.vectors, ctypes.c_double, (n, 3))))
             # Views of this list keep it alive; the next compute reuses it only if they are gone.
-            self._lent = not copy and n > 0 and ("d" in quantities or "D" in quantities)
+            views = "dD" + ("S" if self._shift_dtype is np.int32 else "")
+            self._lent = not copy and n > 0 and any(q in quantities for q in views)
             return tuple(out)
 
 
@@ -499,6 +510,7 @@ def neighbor_list(
         wanted += "".join(q for q in "ijS" if q not in wanted)
     nl = NeighborList(cutoffs.pop("cutoff", None), full_list=full, sorted=sort, inclusive=inclusive,
                       algorithm=algorithm, n_threads=n_threads, traversal=traversal, max_pairs=max_pairs)
+    nl._shift_dtype = np.intp
     result = dict(zip(wanted, nl.compute(positions, cell, pbc, wanted, **cutoffs)))
     if self_interaction:
         result = _self_rows(result, len(positions), sort, _own_cutoff_positive(cutoffs, len(positions)))

@@ -107,6 +107,9 @@ pub(crate) struct Basis {
     /// Whether each row points along its own Cartesian axis (a diagonal box): the distance of
     /// a point from the plane s_k = 0 is then its coordinate x_k.
     pub axis_aligned: bool,
+    /// The diagonal of `inverse` when every other entry is zero: fractional coordinates are
+    /// then three products, with the bits of the whole product (the other terms add zeros).
+    diagonal: Option<[f64; 3]>,
 }
 
 impl Basis {
@@ -159,7 +162,9 @@ impl Basis {
         let dot = |a: usize, b: usize| (0..3).map(|c| basis[a][c] * basis[b][c]).sum::<f64>();
         let orthogonal = dot(0, 1) == 0.0 && dot(0, 2) == 0.0 && dot(1, 2) == 0.0;
         let axis_aligned = (0..3).all(|r| basis[r][r] > 0.0 && (0..3).all(|c| c == r || basis[r][c] == 0.0));
-        Ok(Basis { rows: basis, inverse, face_distance, periodic, orthogonal, axis_aligned })
+        let off_diagonal_zero = (0..3).all(|r| (0..3).all(|c| r == c || inverse[(r, c)] == 0.0));
+        let diagonal = off_diagonal_zero.then(|| [0, 1, 2].map(|k| inverse[(k, k)]));
+        Ok(Basis { rows: basis, inverse, face_distance, periodic, orthogonal, axis_aligned, diagonal })
     }
 
     /// The coordinate scale of a system: the largest |coordinate| of the points and of the
@@ -172,6 +177,9 @@ impl Basis {
     /// Fractional coordinates s = x . inverse.
     #[inline]
     pub fn fractional(&self, x: [f64; 3]) -> [f64; 3] {
+        if let Some(d) = self.diagonal {
+            return [x[0] * d[0], x[1] * d[1], x[2] * d[2]];
+        }
         let s = self.inverse.transpose() * Vector3::new(x[0], x[1], x[2]);
         [s[0], s[1], s[2]]
     }

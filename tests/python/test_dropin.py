@@ -87,6 +87,23 @@ def test_sorted_neighbor_list_is_vesin_in_its_order(name, atoms, cutoff, full_li
     assert np.array_equal(P, np.stack([got[0], got[1]], axis=1))
 
 
+def test_shifts_come_as_vesin_gives_them_and_views_outlive_the_next_compute():
+    """S is int32 as vesin returns it (octocell.neighbor_list keeps ASE's intp); with
+    copy=False it is a view of the library's list, which the next compute must not overwrite."""
+    _, atoms, cutoff = systems()[3]
+    box, periodic = np.asarray(atoms.cell), atoms.pbc
+    (want,) = vesin.NeighborList(cutoff=cutoff, full_list=False).compute(atoms.positions, box, periodic, "S")
+    nl = octocell.NeighborList(cutoff, False)
+    (S,) = nl.compute(atoms.positions, box, periodic, "S")
+    assert S.dtype == np.asarray(want).dtype == np.int32
+    assert octocell.neighbor_list("S", atoms, cutoff).dtype == np.intp
+    i, S = nl.compute(atoms.positions, box, periodic, "iS", copy=False)
+    kept = S.copy()
+    moved = atoms.positions + 0.5  # other pairs, other shifts
+    nl.compute(moved, box, periodic, "iS", copy=False)
+    assert np.array_equal(S, kept), "the next compute wrote into the view's list"
+
+
 @pytest.mark.parametrize("full_list", [False, True])
 def test_per_atom_layout_is_the_sorted_pairs(full_list):
     _, atoms, cutoff = systems()[3]
