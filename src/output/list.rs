@@ -161,23 +161,54 @@ impl PairBuffers {
         self.pairs.len()
     }
 
-    /// Appends the rows of `chunk`, growing the columns to the next power of two as
-    /// `Vec::push` does (so that one thread and several end with the same capacity); on
-    /// failure (past the limit, out of memory) nothing is appended.
-    pub fn append(&mut self, chunk: &PairBuffers) -> Result<(), Error> {
-        let rows = self.len() + chunk.len();
+    /// Makes room for `rows` rows in every wanted column, growing them to the next power of
+    /// two as `Vec::push` does (so that one thread and several end with the same capacity).
+    pub fn reserve_rows(&mut self, rows: usize) -> Result<(), Error> {
         if rows > self.wanted.max_rows {
             return Err(Error::TooManyPairs { limit: self.wanted.max_rows });
         }
-        let grown = if rows > self.capacity() { rows.next_power_of_two().min(self.wanted.max_rows) } else { rows };
-        if !self.try_reserve(grown - self.len(), true) {
-            return Err(Error::OutOfMemory { pairs: rows, bytes: rows.saturating_mul(self.row_bytes()) });
+        if rows > self.capacity() {
+            let grown = rows.next_power_of_two().min(self.wanted.max_rows);
+            if !self.try_reserve(grown - self.len(), true) {
+                return Err(Error::OutOfMemory { pairs: rows, bytes: rows.saturating_mul(self.row_bytes()) });
+            }
         }
-        self.pairs.extend_from_slice(&chunk.pairs);
-        self.shifts.extend_from_slice(&chunk.shifts);
-        self.distances.extend_from_slice(&chunk.distances);
-        self.vectors.extend_from_slice(&chunk.vectors);
         Ok(())
+    }
+
+    /// Where threads write rows past the columns' length ([`RowSlots::write`]).
+    pub fn slots(&mut self) -> RowSlots {
+        RowSlots {
+            pairs: self.pairs.as_mut_ptr(),
+            shifts: self.shifts.as_mut_ptr(),
+            distances: self.distances.as_mut_ptr(),
+            vectors: self.vectors.as_mut_ptr(),
+            capacity: self.capacity(),
+        }
+    }
+
+    /// Takes the rows up to `rows` as written through [`slots`](Self::slots).
+    ///
+    /// # Safety
+    /// Every row below `rows` of every wanted column has been written, and `rows` is within
+    /// the capacity the slots were taken at.
+    #[allow(unsafe_code)]
+    pub unsafe fn set_rows(&mut self, rows: usize) {
+        debug_assert!(rows <= self.capacity());
+        let w = self.wanted;
+        // SAFETY: the caller's.
+        unsafe {
+            self.pairs.set_len(rows);
+            if w.shifts {
+                self.shifts.set_len(rows);
+            }
+            if w.distances {
+                self.distances.set_len(rows);
+            }
+            if w.vectors {
+                self.vectors.set_len(rows);
+            }
+        }
     }
 
     pub fn bytes(&self) -> usize {
@@ -227,6 +258,56 @@ unsafe fn write_row<T>(column: &mut Vec<T>, len: usize, value: T) {
     unsafe {
         column.as_mut_ptr().add(len).write(value);
         column.set_len(len + 1);
+    }
+}
+
+/// The columns of a list as raw pointers, for threads that write disjoint rows of it at once
+/// (each chunk of a parallel search at the offset the chunks before it leave).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RowSlots {
+    pairs: *mut [u32; 2],
+    shifts: *mut [i32; 3],
+    distances: *mut f64,
+    vectors: *mut [f64; 3],
+    capacity: usize,
+}
+
+// SAFETY: threads write disjoint rows through it (see `write`).
+#[allow(unsafe_code)]
+unsafe impl Send for RowSlots {}
+#[allow(unsafe_code)]
+unsafe impl Sync for RowSlots {}
+
+impl RowSlots {
+    /// Rows the columns hold room for.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Copies the rows of `chunk` to rows `at..at + chunk.len()`.
+    ///
+    /// # Safety
+    /// The list the slots were taken from has not been moved or grown since, its wanted
+    /// columns are `chunk`'s, the rows lie within its capacity, and no other thread writes
+    /// them meanwhile.
+    #[allow(unsafe_code)]
+    pub unsafe fn write(&self, at: usize, chunk: &PairBuffers) {
+        let n = chunk.len();
+        assert!(at + n <= self.capacity, "rows beyond the list's capacity");
+        // SAFETY: the caller's; the sources are the chunk's own columns, of n rows each when
+        // wanted (empty otherwise).
+        unsafe {
+            std::ptr::copy_nonoverlapping(chunk.pairs.as_ptr(), self.pairs.add(at), n);
+            if chunk.wanted.shifts {
+                std::ptr::copy_nonoverlapping(chunk.shifts.as_ptr(), self.shifts.add(at), n);
+            }
+            if chunk.wanted.distances {
+                std::ptr::copy_nonoverlapping(chunk.distances.as_ptr(), self.distances.add(at), n);
+            }
+            if chunk.wanted.vectors {
+                std::ptr::copy_nonoverlapping(chunk.vectors.as_ptr(), self.vectors.add(at), n);
+            }
+        }
     }
 }
 

@@ -3,7 +3,7 @@
 
 use crate::memory::vec_bytes;
 use crate::options::Options;
-use crate::output::list::PairBuffers;
+use crate::output::list::{PairBuffers, RowSlots};
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex, PoisonError};
@@ -89,11 +89,14 @@ impl Parallel {
     ///
     /// Threads take the ranges in order, each with a state from `states` (made by `Default`
     /// when there are too few; all are put back) and a buffer of one chunk. A finished chunk
-    /// is appended to `out` as soon as the chunks before it are, and its buffer reused: the
-    /// pairs are held twice only a few chunks at a time, never the whole list. A thread that
-    /// is `threads` chunks ahead of the first unfinished one waits, so that a stalled thread
-    /// cannot make the others pile up buffers. A chunk that ran out of memory or past the
-    /// limit, or an append that would, sets `out.failure`.
+    /// gets its rows' offset in `out` as soon as the chunks before it have theirs (under one
+    /// lock, which holds only that sum), and is then copied there outside the lock, on the
+    /// thread that finished it, beside the other threads' copies; its buffer is then reused.
+    /// The pairs are held twice only a chunk at a time per thread, never the whole list. The
+    /// list grows only while no copy is under way. A thread that is `threads` chunks ahead of
+    /// the first chunk without an offset waits, so that a stalled thread cannot make the
+    /// others pile up buffers. A chunk that ran out of memory or past the limit, or a growth
+    /// of the list that would, sets `out.failure`.
     pub fn run_chunks<R: Sync, C: Default + Send>(
         &mut self,
         threads: usize,
@@ -104,7 +107,11 @@ impl Parallel {
         work: impl Fn(&R, &mut C, &mut PairBuffers) + Sync,
     ) {
         let wanted = out.wanted;
-        let order = Mutex::new(Order { next: 0, waiting: (0..ranges.len()).map(|_| None).collect(), out, stop: false });
+        let rows = out.len();
+        let slots = out.slots();
+        let waiting = (0..ranges.len()).map(|_| None).collect();
+        let order =
+            Mutex::new(Order { next: 0, waiting, out, rows, slots, copying: 0, growing: false, held: 0, stop: false });
         let caught_up = Condvar::new();
         let free = Mutex::new(std::mem::take(&mut self.buffers));
         let shared_states = Mutex::new(std::mem::take(states));
@@ -120,19 +127,34 @@ impl Parallel {
                 }
                 {
                     let mut o = lock(&order);
-                    while !o.stop && c >= o.next + threads {
+                    while !o.stop && (c >= o.next + threads || o.held > threads) {
                         o = caught_up.wait(o).unwrap_or_else(PoisonError::into_inner);
                     }
                     if o.stop {
                         break;
                     }
+                    o.held += 1;
                 }
                 let mut buffer = lock(&free).pop().unwrap_or_default();
                 buffer.reset(wanted);
                 work(&ranges[c], &mut state, &mut buffer);
-                let done = lock(&order).finish(c, buffer);
+                let (placed, slots, done) = Order::finish(&order, &caught_up, c, buffer);
+                for (at, chunk) in &placed {
+                    // SAFETY: `finish` gave this chunk rows no other chunk has, within the
+                    // capacity of `slots`, and the list grows only while no copy is counted.
+                    #[allow(unsafe_code)]
+                    unsafe {
+                        slots.write(*at, chunk)
+                    };
+                }
+                let (copied, returned) = (!placed.is_empty(), done.len() + placed.len());
+                lock(&free).extend(done.into_iter().chain(placed.into_iter().map(|(_, chunk)| chunk)));
+                {
+                    let mut o = lock(&order);
+                    o.copying -= usize::from(copied);
+                    o.held -= returned;
+                }
                 caught_up.notify_all();
-                lock(&free).extend(done);
             }
             lock(&shared_states).push(state);
         };
@@ -145,7 +167,17 @@ impl Parallel {
         buffers.extend(order.waiting.into_iter().flatten());
         self.buffers = buffers;
         *states = shared_states.into_inner().unwrap_or_else(PoisonError::into_inner);
-        let rows = if order.out.failure.is_some() { 0 } else { order.out.len() };
+        let rows = if order.out.failure.is_some() {
+            0
+        } else {
+            // SAFETY: every chunk given rows below `order.rows` was copied there (the workers
+            // have returned), within the capacity the last slots were taken at.
+            #[allow(unsafe_code)]
+            unsafe {
+                order.out.set_rows(order.rows)
+            };
+            order.rows
+        };
         self.last_run[chunking.kind] = (rows, items);
     }
 
@@ -155,35 +187,105 @@ impl Parallel {
     }
 }
 
-/// The list and the chunks that wait for the ones before them: under one lock, chunks are
-/// appended strictly in order.
+/// The chunks that wait for the ones before them and the rows given so far: under one lock,
+/// chunks get their offsets strictly in order.
 struct Order<'a> {
-    /// The first chunk not yet appended.
+    /// The first chunk without an offset.
     next: usize,
     waiting: Vec<Option<PairBuffers>>,
     out: &'a mut PairBuffers,
+    /// Rows of `out` given to chunks so far (its length once they are copied).
+    rows: usize,
+    /// Where the chunks are copied; taken again whenever the list grows.
+    slots: RowSlots,
+    /// Threads copying chunks into `out` outside the lock: the list may not grow meanwhile.
+    copying: usize,
+    /// Chunk buffers out of the free ones (being filled, waiting, being copied): at most one
+    /// more than the threads, so that copies outside the lock cost no more memory than the
+    /// in-order wait already holds (a chunk per thread) and one copy under way.
+    held: usize,
+    /// A thread waits for those copies to grow the list, holding the next chunk: chunks that
+    /// finish meanwhile wait for it to place them.
+    growing: bool,
     /// The list failed, or a worker panicked: the others take no more chunks.
     stop: bool,
 }
 
+/// Chunks given their rows, with the slots to copy them through; and chunks whose buffers are
+/// free without a copy (after a failure).
+type Placed = (Vec<(usize, PairBuffers)>, RowSlots, Vec<PairBuffers>);
+
 impl Order<'_> {
-    /// Chunk `c` is finished: appends it and the chunks after it that were waiting for it.
-    /// Returns their buffers, free again.
-    fn finish(&mut self, c: usize, chunk: PairBuffers) -> Vec<PairBuffers> {
-        self.waiting[c] = Some(chunk);
-        let mut done = Vec::new();
-        while let Some(chunk) = self.waiting.get_mut(self.next).and_then(Option::take) {
-            self.next += 1;
-            if self.out.failure.is_none() {
-                self.out.failure = match &chunk.failure {
-                    Some(failure) => Some(failure.clone()),
-                    None => self.out.append(&chunk).err(),
-                };
-            }
-            done.push(chunk);
+    /// Chunk `c` is finished: gives it, and the chunks after it that were waiting for it, their
+    /// rows in the list. The caller copies the chunks returned and then uncounts its copy
+    /// (`copying`), which this counts when it returns any.
+    fn finish(order: &Mutex<Order>, caught_up: &Condvar, c: usize, chunk: PairBuffers) -> Placed {
+        let mut o = lock(order);
+        o.waiting[c] = Some(chunk);
+        let (mut placed, mut done) = (Vec::new(), Vec::new());
+        if o.growing {
+            return (placed, o.slots, done);
         }
-        self.stop |= self.out.failure.is_some();
-        done
+        loop {
+            let next = o.next;
+            let Some(chunk) = o.waiting.get_mut(next).and_then(Option::take) else {
+                break;
+            };
+            o.next += 1;
+            if o.out.failure.is_some() {
+                done.push(chunk);
+                continue;
+            }
+            if let Some(failure) = &chunk.failure {
+                o.out.failure = Some(failure.clone());
+                done.push(chunk);
+                continue;
+            }
+            let end = o.rows + chunk.len();
+            if end > o.slots.capacity() {
+                // Growing moves the columns: first the rows given out must all be written,
+                // this thread's own (copied here, under the lock: growth is rare, and none
+                // in the steady state of a list kept from call to call) and the others'.
+                for (at, chunk) in placed.drain(..) {
+                    // SAFETY: as for the copies outside the lock; no growth since the slots.
+                    #[allow(unsafe_code)]
+                    unsafe {
+                        o.slots.write(at, &chunk)
+                    };
+                    done.push(chunk);
+                }
+                o.growing = true;
+                while o.copying > 0 && !o.stop {
+                    o = caught_up.wait(o).unwrap_or_else(PoisonError::into_inner);
+                }
+                o.growing = false;
+                if o.stop {
+                    // A worker panicked (its copy may never end): the call fails anyway.
+                    done.push(chunk);
+                    continue;
+                }
+                let rows = o.rows;
+                // SAFETY: every row below `rows` is written: no copy is under way, and this
+                // thread's own were just made.
+                #[allow(unsafe_code)]
+                unsafe {
+                    o.out.set_rows(rows)
+                };
+                if let Err(failure) = o.out.reserve_rows(end) {
+                    o.out.failure = Some(failure);
+                    done.push(chunk);
+                    continue;
+                }
+                o.slots = o.out.slots();
+            }
+            placed.push((o.rows, chunk));
+            o.rows = end;
+        }
+        o.stop |= o.out.failure.is_some();
+        if !placed.is_empty() {
+            o.copying += 1;
+        }
+        (placed, o.slots, done)
     }
 }
 
