@@ -261,6 +261,32 @@ unsafe fn write_row<T>(column: &mut Vec<T>, len: usize, value: T) {
     }
 }
 
+/// Writes rows `len..` of `column` from `n` hits: each hit's row, and in a full list its
+/// mirror (j, i) right after it.
+///
+/// # Safety
+/// `column` holds `len` rows and has room for `n` (or `2 n` when `full`) more.
+#[inline(always)]
+#[allow(unsafe_code)]
+unsafe fn write_block<T>(column: &mut Vec<T>, len: usize, n: usize, full: bool, row: impl Fn(usize) -> (T, T)) {
+    let p = column.as_mut_ptr();
+    // SAFETY: the caller's.
+    unsafe {
+        if full {
+            for k in 0..n {
+                let (hit, mirror) = row(k);
+                p.add(len + 2 * k).write(hit);
+                p.add(len + 2 * k + 1).write(mirror);
+            }
+        } else {
+            for k in 0..n {
+                p.add(len + k).write(row(k).0);
+            }
+        }
+        column.set_len(len + (n << full as usize));
+    }
+}
+
 /// The columns of a list as raw pointers, for threads that write disjoint rows of it at once
 /// (each chunk of a parallel search at the offset the chunks before it leave).
 #[derive(Debug, Clone, Copy)]
@@ -349,50 +375,28 @@ impl PairSink for PairBuffers {
         if count > self.room - len {
             return each_sorted_pair(self, si, i, rows);
         }
-        let at = |k: usize| if w.full { len + 2 * k } else { len + k };
+        let (n, full) = (rows.len, w.full);
         // SAFETY: rows len..len + count are below `room`, within every wanted column's
         // capacity, and every wanted column holds `len` rows.
         unsafe {
-            let pairs = self.pairs.as_mut_ptr();
-            for k in 0..rows.len {
-                pairs.add(at(k)).write([i, rows.j[k]]);
-                if w.full {
-                    pairs.add(at(k) + 1).write([rows.j[k], i]);
-                }
-            }
-            self.pairs.set_len(len + count);
+            write_block(&mut self.pairs, len, n, full, |k| ([i, rows.j[k]], [rows.j[k], i]));
             if w.shifts {
-                let shifts = self.shifts.as_mut_ptr();
-                for k in 0..rows.len {
+                write_block(&mut self.shifts, len, n, full, |k| {
                     let s = rows.shift[k];
-                    shifts.add(at(k)).write(s);
-                    if w.full {
-                        shifts.add(at(k) + 1).write([-s[0], -s[1], -s[2]]);
-                    }
-                }
-                self.shifts.set_len(len + count);
+                    (s, [-s[0], -s[1], -s[2]])
+                });
             }
             if w.distances {
-                let distances = self.distances.as_mut_ptr();
-                for k in 0..rows.len {
+                write_block(&mut self.distances, len, n, full, |k| {
                     let d = distance(rows.d2[k], rows.vector[k]);
-                    distances.add(at(k)).write(d);
-                    if w.full {
-                        distances.add(at(k) + 1).write(d);
-                    }
-                }
-                self.distances.set_len(len + count);
+                    (d, d)
+                });
             }
             if w.vectors {
-                let vectors = self.vectors.as_mut_ptr();
-                for k in 0..rows.len {
+                write_block(&mut self.vectors, len, n, full, |k| {
                     let r = rows.vector[k];
-                    vectors.add(at(k)).write(r);
-                    if w.full {
-                        vectors.add(at(k) + 1).write([-r[0], -r[1], -r[2]]);
-                    }
-                }
-                self.vectors.set_len(len + count);
+                    (r, [-r[0], -r[1], -r[2]])
+                });
             }
         }
         ControlFlow::Continue(())
