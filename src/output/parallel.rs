@@ -90,13 +90,14 @@ impl Parallel {
     /// Threads take the ranges in order, each with a state from `states` (made by `Default`
     /// when there are too few; all are put back) and a buffer of one chunk. A finished chunk
     /// gets its rows' offset in `out` as soon as the chunks before it have theirs (under one
-    /// lock, which holds only that sum), and is then copied there outside the lock, on the
-    /// thread that finished it, beside the other threads' copies; its buffer is then reused.
-    /// The pairs are held twice only a chunk at a time per thread, never the whole list. The
-    /// list grows only while no copy is under way. A thread that is `threads` chunks ahead of
-    /// the first chunk without an offset waits, so that a stalled thread cannot make the
-    /// others pile up buffers. A chunk that ran out of memory or past the limit, or a growth
-    /// of the list that would, sets `out.failure`.
+    /// lock, which holds only that sum), and is then copied there outside the lock by the
+    /// thread that gave it the offset (its own chunk, or chunks that waited for it), beside the
+    /// other threads' copies; its buffer is then reused. The list grows only while no copy is
+    /// under way. A thread that is `threads` chunks ahead of the first chunk without an offset
+    /// waits, and at most `threads + 1` buffers are out at once, so that a stalled thread
+    /// cannot make the others pile up buffers: the pairs are held twice only a few chunks at a
+    /// time, never the whole list. A chunk that ran out of memory or past the limit, or a
+    /// growth of the list that would, sets `out.failure`.
     pub fn run_chunks<R: Sync, C: Default + Send>(
         &mut self,
         threads: usize,
