@@ -23,8 +23,10 @@ pub(crate) struct Chunking {
     most: usize,
 }
 
-/// Chunks of leaves, counted in points.
-pub(crate) const LEAF_CHUNKS: Chunking = Chunking { kind: 0, first: 256, fewest: 64, most: 4096 };
+/// Chunks of leaves, counted in points. The first run's chunks are the smallest: the buffers
+/// keep the capacity their largest chunk grew them to, and 256 dense points (8,000 rows) grew
+/// each to 16,384 rows, five times what the later chunks of `CHUNK_BYTES` need.
+pub(crate) const LEAF_CHUNKS: Chunking = Chunking { kind: 0, first: 64, fewest: 64, most: 4096 };
 /// Chunks of the Verlet filter, counted in candidates.
 pub(crate) const FILTER_CHUNKS: Chunking = Chunking { kind: 1, first: 1 << 14, fewest: 1 << 10, most: 1 << 16 };
 /// Fewer points than this are searched on one thread whatever `n_threads` says: waking the
