@@ -63,8 +63,8 @@ impl Form {
 #[derive(Debug, Default)]
 pub(crate) struct DirectSearch {
     binning: Binning,
-    /// The points in Morton order of their leaves: the octree's build order, and the
-    /// occupancy of the leaves that decides whether to merge them.
+    /// The points in Morton order of their leaves: the octree's build order, and (where the
+    /// grid cannot run) the occupancy of the leaves that decides whether to merge them.
     morton: MortonSort,
     octree: OctreeLeaves,
     /// Leaves at several levels: the plan of the last `prepare` that chose them, each point's
@@ -169,19 +169,36 @@ impl DirectSearch {
         }
         let mut merged = 0;
         if options.traversal == Traversal::LeafPairs {
-            // Leaves holding too few points merge into larger ones (a gas); the octree is then
-            // built from this sort.
-            let (morton, binning, merged) = (&mut self.morton, &mut self.binning, &mut merged);
+            // Leaves holding too few points merge into larger ones (a gas). Where the grid may
+            // run (few enough cells), the merge is decided on counts of the points per cell,
+            // and the Morton sort, which only the octree is built from, is skipped if the grid
+            // is chosen; elsewhere it is decided on the sort.
+            let mergeable = self.binning.reach == [1; 3];
+            let n = self.binning.wrapped.len() as f64;
+            let counted = mergeable
+                && matches!(options.algorithm, Algorithm::Grid | Algorithm::Auto)
+                && grid_cells(&self.binning).is_ok_and(|cells| cells as f64 <= AUTO_GRID_CELLS_PER_POINT * n);
+            let (morton, grid, binning, merged) = (&mut self.morton, &mut self.grid, &mut self.binning, &mut merged);
             let owned = owned_points(binning.wrapped.len(), options.ghosts);
             self.parallel.install(threads, || {
-                morton.sort(&binning.coords, binning.dims, threads > 1);
-                let levels = if binning.reach == [1; 3] { morton.sparse_levels() } else { 0 };
+                let counted_levels = if counted { grid.sparse_levels(binning) } else { 0 };
+                let sorted = !counted || options.algorithm == Algorithm::Auto && counted_levels >= AUTO_OCTREE_MERGED;
+                if sorted {
+                    morton.sort(&binning.coords, binning.dims, threads > 1);
+                }
+                let levels = match (counted, mergeable) {
+                    (true, _) => counted_levels,
+                    (false, true) => morton.sparse_levels(),
+                    (false, false) => 0,
+                };
                 *merged = levels;
                 if levels > 0 {
-                    // Within a merged leaf, owned points come before ghosts, as the leaf
-                    // loop needs.
                     binning.coarsen(levels);
-                    morton.coarsen(levels, binning.dims, owned);
+                    if sorted {
+                        // Within a merged leaf, owned points come before ghosts, as the
+                        // leaf loop needs.
+                        morton.coarsen(levels, binning.dims, owned);
+                    }
                 }
             });
         }
@@ -296,7 +313,8 @@ impl DirectSearch {
     fn structure_bytes(&self, form: Form) -> (usize, usize) {
         match form {
             Form::BruteForce => (0, 0),
-            // Both leaf-pair forms sort the points by Morton key in `prepare`.
+            // The octree is built from the Morton sort of `prepare`; a grid holds the sort's
+            // scratch only where it could not count its merge (or an earlier call sorted).
             Form::LeafPairs(Cells::Octree) => {
                 (self.octree.cell_bytes(), self.octree.search_bytes() + self.morton.bytes())
             }

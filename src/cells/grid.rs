@@ -2,6 +2,8 @@
 //! bounding box, empty or not. Its memory follows the volume, which is what the octree avoids.
 
 use crate::cells::levels::CoarseCells;
+use crate::cells::morton::{cheapest_level, keys_hold};
+use crate::cells::octree::cube_depth;
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::error::Error;
 use crate::geometry::binning::Binning;
@@ -45,6 +47,8 @@ pub(crate) struct Grid {
     dims: [u32; 3],
     /// Cell of each point (scratch for the sort).
     cell: Vec<u32>,
+    /// Points per cell of one level (scratch of `sparse_levels`).
+    counts: Vec<u32>,
 }
 
 impl Grid {
@@ -58,13 +62,42 @@ impl Grid {
         self.sorted.sort(binning, &self.cell, cells, parallel);
     }
 
+    /// The merge level the octree's Morton sort would find ([`MortonSort::sparse_levels`]),
+    /// from counts of the points per cell of `binning` and of the cells 2 and 4 times wider
+    /// (whose corners sit at multiples of 2 and 4, as the octree's merged leaves do): a grid
+    /// needs no Morton order, and each level costs a pass over the points, not a sort.
+    ///
+    /// [`MortonSort::sparse_levels`]: crate::cells::morton::MortonSort::sparse_levels
+    pub fn sparse_levels(&mut self, binning: &Binning) -> usize {
+        let depth = cube_depth(binning.dims);
+        if binning.coords.is_empty() || !keys_hold(depth) {
+            return 0;
+        }
+        let counts = &mut self.counts;
+        cheapest_level(depth, |j| {
+            let dims = binning.dims.map(|d| d.div_ceil(1 << j));
+            resize_exact(counts, dims.iter().map(|&d| d as usize).product(), 0);
+            counts.fill(0);
+            // Occupied cells and the sum of squared counts, kept as the counts grow:
+            // (n + 1)^2 - n^2 = 2 n + 1.
+            let (mut leaves, mut squares) = (0u64, 0u64);
+            for c in &binning.coords {
+                let n = &mut counts[linear(dims, c.map(|v| v >> j))];
+                leaves += (*n == 0) as u64;
+                squares += 2 * *n as u64 + 1;
+                *n += 1;
+            }
+            (leaves, squares)
+        })
+    }
+
     /// The cell heads: the part that follows space.
     pub fn cell_bytes(&self) -> usize {
         vec_bytes(&self.sorted.start)
     }
 
     pub fn search_bytes(&self) -> usize {
-        self.cell_bytes() + self.sorted.point_bytes() + vec_bytes(&self.cell)
+        self.cell_bytes() + self.sorted.point_bytes() + vec_bytes(&self.cell) + vec_bytes(&self.counts)
     }
 }
 
@@ -91,5 +124,53 @@ impl LeafSet for Grid {
             }
         }
         ControlFlow::Continue(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cells::morton::MortonSort;
+
+    /// The counts per cell decide the merge the Morton sort's keys decide, on gases, dense
+    /// boxes, a clustered scene and odd, non-cubic leaf counts.
+    #[test]
+    fn counted_levels_are_the_sorts() {
+        let mut state = 7u64;
+        let mut random = move |below: u32| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 33) % below as u64) as u32
+        };
+        let mut seen = [0usize; 3];
+        for (n, dims) in [
+            (0, [4, 4, 4]),
+            (1, [1, 1, 1]),
+            (300, [40, 40, 40]),
+            (3000, [40, 40, 40]),
+            (20_000, [9, 9, 9]),
+            (5000, [100, 100, 25]),
+            (2000, [7, 130, 3]),
+            (10_000, [64, 64, 64]),
+        ] {
+            for clustered in [false, true] {
+                let mut binning = Binning { dims, ..Binning::default() };
+                binning.coords = (0..n)
+                    .map(|_| {
+                        let span = dims.map(|d| if clustered { d.div_ceil(5) } else { d });
+                        [random(span[0]), random(span[1]), random(span[2])]
+                    })
+                    .collect();
+                let mut morton = MortonSort::default();
+                morton.sort(&binning.coords, dims, false);
+                let want = morton.sparse_levels();
+                assert_eq!(
+                    Grid::default().sparse_levels(&binning),
+                    want,
+                    "{n} points in {dims:?}, clustered {clustered}"
+                );
+                seen[want] += 1;
+            }
+        }
+        assert!(seen.iter().all(|&s| s > 0), "every level chosen at least once: {seen:?}");
     }
 }

@@ -87,6 +87,27 @@ pub(crate) fn owned_first(run: &mut [u32], owned: u32, spare: &mut Vec<u32>) {
     run[next..].copy_from_slice(spare);
 }
 
+/// The merge level of least estimated cost ([`MortonSort::sparse_levels`]) for a cube of
+/// `depth` levels, from each level j's occupied leaves and sum of squared occupancies,
+/// `occupancy(j)`, asked for j = 0, 1, 2 in turn.
+pub(crate) fn cheapest_level(depth: usize, mut occupancy: impl FnMut(usize) -> (u64, u64)) -> usize {
+    let mut best = (f64::INFINITY, 0);
+    for j in 0..=MAX_COARSENING.min(depth - 1) {
+        let (leaves, squares) = occupancy(j);
+        let cost = LEAF_COST * leaves as f64 + 14.0 * squares as f64;
+        if cost < best.0 {
+            best = (cost, j);
+        }
+    }
+    best.1
+}
+
+/// Whether a cube of `depth` levels has the leaf keys a merge is decided on (deeper cubes do
+/// not merge).
+pub(crate) fn keys_hold(depth: usize) -> bool {
+    depth <= KEY_BITS_PER_AXIS
+}
+
 /// Scratch of the sort, kept from call to call.
 #[derive(Debug, Default)]
 pub(crate) struct MortonSort {
@@ -298,8 +319,7 @@ impl MortonSort {
         if self.shift > 0 || self.keys.is_empty() {
             return 0;
         }
-        let mut best = (f64::INFINITY, 0);
-        for j in 0..=MAX_COARSENING.min(self.depth - 1) {
+        cheapest_level(self.depth, |j| {
             let (mut leaves, mut squares, mut run) = (0u64, 0u64, 0u64);
             let mut previous = u64::MAX;
             for &key in &self.keys {
@@ -313,13 +333,8 @@ impl MortonSort {
                     previous = cell;
                 }
             }
-            squares += run * run;
-            let cost = LEAF_COST * leaves as f64 + 14.0 * squares as f64;
-            if cost < best.0 {
-                best = (cost, j);
-            }
-        }
-        best.1
+            (leaves, squares + run * run)
+        })
     }
 
     pub fn bytes(&self) -> usize {
