@@ -60,6 +60,24 @@ fn copy<T: Copy>(to: &mut [T], from: &[T]) {
     }
 }
 
+/// Copies `from[run]` to `to[at..]` in whole registers of `LANES` entries where both columns
+/// hold them: the entries written past the run are overwritten by the next run or by the
+/// padding (`Neighborhood::pad`), and a run of a few points costs one or two moves per column
+/// instead of a loop with its tails.
+#[inline(always)]
+fn copy_lanes<T: Copy>(to: &mut [T], at: usize, from: &[T], run: Range<usize>) {
+    let whole = run.len().div_ceil(LANES) * LANES;
+    if run.start + whole > from.len() || at + whole > to.len() {
+        copy(&mut to[at..at + run.len()], &from[run]);
+        return;
+    }
+    for k in (0..whole).step_by(LANES) {
+        let f = <&[T; LANES]>::try_from(&from[run.start + k..run.start + k + LANES]).expect("LANES entries");
+        let t = <&mut [T; LANES]>::try_from(&mut to[at + k..at + k + LANES]).expect("LANES entries");
+        *t = *f;
+    }
+}
+
 impl Neighborhood {
     pub fn reset_counts(&mut self) {
         self.tests = 0;
@@ -98,11 +116,11 @@ impl Neighborhood {
             return;
         }
         let to = self.len..self.len + n;
-        copy(&mut self.x[to.clone()], &sorted.x[run.clone()]);
-        copy(&mut self.y[to.clone()], &sorted.y[run.clone()]);
-        copy(&mut self.z[to.clone()], &sorted.z[run.clone()]);
+        copy_lanes(&mut self.x, to.start, &sorted.x, run.clone());
+        copy_lanes(&mut self.y, to.start, &sorted.y, run.clone());
+        copy_lanes(&mut self.z, to.start, &sorted.z, run.clone());
         if self.reach {
-            copy(&mut self.rho[to.clone()], &sorted.rho[run.clone()]);
+            copy_lanes(&mut self.rho, to.start, &sorted.rho, run.clone());
         }
         for (slot, s) in self.slot[to.clone()].iter_mut().zip(run) {
             *slot = s as u32;
