@@ -174,22 +174,27 @@ impl DirectSearch {
             // and the Morton sort, which only the octree is built from, is skipped if the grid
             // is chosen; elsewhere it is decided on the sort.
             let mergeable = self.binning.reach == [1; 3];
-            let n = self.binning.wrapped.len() as f64;
             let counted = mergeable
                 && matches!(options.algorithm, Algorithm::Grid | Algorithm::Auto)
-                && grid_cells(&self.binning).is_ok_and(|cells| cells as f64 <= AUTO_GRID_CELLS_PER_POINT * n);
+                && few_grid_cells(&self.binning);
             let (morton, grid, binning, merged) = (&mut self.morton, &mut self.grid, &mut self.binning, &mut merged);
             let owned = owned_points(binning.wrapped.len(), options.ghosts);
             self.parallel.install(threads, || {
                 let counted_levels = if counted { grid.sparse_levels(binning) } else { 0 };
-                let sorted = !counted || options.algorithm == Algorithm::Auto && counted_levels >= AUTO_OCTREE_MERGED;
+                // AUTO's choice made now (merging only lowers the cell count) tells whether
+                // the octree, the one user of the sort, may run.
+                let sorted = !counted
+                    || options.algorithm == Algorithm::Auto
+                        && matches!(auto_cells(binning, counted_levels), Cells::Octree);
                 if sorted {
                     morton.sort(&binning.coords, binning.dims, threads > 1);
                 }
-                let levels = match (counted, mergeable) {
-                    (true, _) => counted_levels,
-                    (false, true) => morton.sparse_levels(),
-                    (false, false) => 0,
+                let levels = if counted {
+                    counted_levels
+                } else if mergeable {
+                    morton.sparse_levels()
+                } else {
+                    0
                 };
                 *merged = levels;
                 if levels > 0 {
@@ -386,9 +391,15 @@ fn auto_brute_force(binning: &Binning) -> bool {
 /// The second rule of [`Algorithm::Auto`]: the dense grid when its cells are few per point
 /// and the leaves merged by fewer than `AUTO_OCTREE_MERGED` levels, else the octree.
 fn auto_cells(binning: &Binning, merged: usize) -> Cells {
-    let n = binning.wrapped.len() as f64;
     match grid_cells(binning) {
-        Ok(cells) if cells as f64 <= AUTO_GRID_CELLS_PER_POINT * n && merged < AUTO_OCTREE_MERGED => Cells::Grid(cells),
+        Ok(cells) if few_grid_cells(binning) && merged < AUTO_OCTREE_MERGED => Cells::Grid(cells),
         _ => Cells::Octree,
     }
+}
+
+/// Whether the grid of `binning` has at most `AUTO_GRID_CELLS_PER_POINT` cells per point: AUTO
+/// may pick it, and its merge is decided on counts per cell (`Grid::sparse_levels`).
+fn few_grid_cells(binning: &Binning) -> bool {
+    let n = binning.wrapped.len() as f64;
+    grid_cells(binning).is_ok_and(|cells| cells as f64 <= AUTO_GRID_CELLS_PER_POINT * n)
 }
