@@ -249,6 +249,12 @@ impl MortonSort {
             self.order[k] = k as u32;
         }
         resize_exact(&mut self.spare_keys, n, 0);
+        // The packed passes need no spare order (4 bytes a point fewer).
+        let packed = n >= SMALL && bits <= u32::BITS;
+        if packed {
+            self.spare_order = Vec::new();
+            return self.sort_packed(bits);
+        }
         resize_exact(&mut self.spare_order, n, 0);
         if n < SMALL {
             let keys = &self.keys;
@@ -289,6 +295,53 @@ impl MortonSort {
             std::mem::swap(&mut self.order, &mut self.spare_order);
             low += DIGIT;
         }
+    }
+
+    /// The passes of `sort_keys` for keys of at most 32 bits (a cube of up to 2^10 leaves per
+    /// side): each key and its index packed in one `u64`, so that a pass scatters one column,
+    /// not two, and the digits of every pass counted in one read of the keys.
+    fn sort_packed(&mut self, bits: u32) {
+        const BUCKETS: usize = 1 << DIGIT;
+        let n = self.keys.len();
+        let passes = bits.div_ceil(DIGIT) as usize;
+        let (mut packed, mut spare) = (std::mem::take(&mut self.keys), std::mem::take(&mut self.spare_keys));
+        for (k, p) in packed.iter_mut().enumerate() {
+            *p = *p << u32::BITS | k as u64;
+        }
+        let counts = &mut self.counts;
+        resize_exact(counts, passes * BUCKETS, 0);
+        counts.fill(0);
+        let digit = |p: u64, pass: usize| (p >> (u32::BITS as usize + pass * DIGIT as usize)) as usize & (BUCKETS - 1);
+        for &p in &packed {
+            for pass in 0..passes {
+                counts[pass * BUCKETS + digit(p, pass)] += 1;
+            }
+        }
+        for pass in 0..passes {
+            let counts = &mut counts[pass * BUCKETS..(pass + 1) * BUCKETS];
+            // A digit every key shares moves nothing: skip the pass.
+            if counts.contains(&n) {
+                continue;
+            }
+            let mut next = 0;
+            for c in counts.iter_mut() {
+                (*c, next) = (next, next + *c);
+            }
+            // Distinct slices: the cursor is not read again after each store, as it was when
+            // the columns could alias the counts.
+            let (from, to) = (&packed[..], &mut spare[..]);
+            for &p in from {
+                let slot = &mut counts[digit(p, pass)];
+                to[*slot] = p;
+                *slot += 1;
+            }
+            std::mem::swap(&mut packed, &mut spare);
+        }
+        for (p, index) in packed.iter_mut().zip(self.order.iter_mut()) {
+            *index = *p as u32;
+            *p >>= u32::BITS;
+        }
+        (self.keys, self.spare_keys) = (packed, spare);
     }
 
     /// With whole keys, the slot where each leaf's points begin in `order` (each run of equal
