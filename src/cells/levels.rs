@@ -21,6 +21,7 @@
 //! level tile the period exactly.
 
 use crate::cells::morton::{morton_coord, owned_first, MortonSort, LEAF_COST};
+use crate::cells::octree::ParentNodes;
 use crate::cells::octree::{cube_depth, within_cube_step_in, LeafPath, Octree};
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::cells::EMPTY;
@@ -57,6 +58,8 @@ const FULL_STENCIL: [[i32; 3]; 27] = {
 #[derive(Debug, Default)]
 pub(crate) struct CoarseCells {
     cells: Vec<Option<([u32; 3], Around)>>,
+    /// The one-level octree's counterpart: the lowest inner nodes around the last parent met.
+    pub parent: ParentNodes,
 }
 
 /// The 27 cells around one, each as (leaf or `EMPTY`, shift).
@@ -65,6 +68,7 @@ type Around = [(u32, [i32; 3]); 27];
 impl CoarseCells {
     pub fn clear(&mut self) {
         self.cells.clear();
+        self.parent = ParentNodes::default();
     }
 }
 

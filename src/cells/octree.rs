@@ -222,6 +222,32 @@ impl Octree {
     }
 }
 
+/// The 27 lowest inner nodes around the parent of the last leaf met (the parent at the centre),
+/// found by Algorithm 2 one level up as the leaves ask for them: the up to 8 leaves of a parent
+/// come one after another in Morton order, and their 13 neighbours each lie in one of these
+/// nodes, so that a leaf's neighbour is one entry read, not a climb and a descent of its own.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ParentNodes {
+    /// Coordinates of the parent (leaf coordinates / 2), and the path of its last leaf.
+    parent: [u32; 3],
+    path: LeafPath,
+    /// Bit k set when `around[k]` is looked up: the node at offset (k / 9 - 1, k / 3 % 3 - 1,
+    /// k % 3 - 1) in parents, or `EMPTY`.
+    known: u32,
+    around: [u32; 27],
+}
+
+impl Default for ParentNodes {
+    fn default() -> Self {
+        ParentNodes {
+            parent: [u32::MAX; 3],
+            path: LeafPath { stack: [0; MAX_DEPTH], index: [0; MAX_DEPTH] },
+            known: 0,
+            around: [EMPTY; 27],
+        }
+    }
+}
+
 /// The octree with points sorted by leaf in Morton order, for the leaf-pair traversal.
 #[derive(Debug, Default)]
 pub(crate) struct OctreeLeaves {
@@ -311,13 +337,38 @@ impl LeafSet for OctreeLeaves {
         &self,
         binning: &Binning,
         leaf: usize,
-        _: &mut CoarseCells,
+        cache: &mut CoarseCells,
         mut f: impl FnMut(u32, [i32; 3]) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let coord = self.leaf_coord[leaf];
-        let path = self.tree.find(coord).expect("every numbered leaf is in the tree");
+        let nodes = &mut cache.parent;
+        let parent = coord.map(|c| c >> 1);
+        if nodes.parent == parent {
+            // A sibling of the last leaf: the same path but for the last step.
+            nodes.path.index[0] = child_position(coord, 0);
+        } else {
+            nodes.path = self.tree.find(coord).expect("every numbered leaf is in the tree");
+            (nodes.parent, nodes.known) = (parent, 1 << 13);
+            nodes.around[13] = nodes.path.stack[0];
+        }
         let cutoff = binning.squared_limit().sqrt();
+        let path = nodes.path;
         self.sorted.for_each_near_direction(leaf, cutoff, &binning.half_stencil, |d| {
+            if within_cube_step(binning, coord, d).is_some() {
+                // The step seen from the parent: the parent's offset and the child position.
+                let t = [0, 1, 2].map(|k| (coord[k] & 1) as i32 + d[k]);
+                let up = t.map(|t| t.div_euclid(2));
+                let k = ((up[0] + 1) * 9 + (up[1] + 1) * 3 + up[2] + 1) as usize;
+                if nodes.known & 1 << k == 0 {
+                    let slot = self.tree.adjacent_at(&path, up, 1);
+                    nodes.around[k] = slot.map_or(EMPTY, |slot| self.tree.entry(slot));
+                    nodes.known |= 1 << k;
+                }
+                let node = nodes.around[k];
+                let position = (t[0] & 1 | (t[1] & 1) << 1 | (t[2] & 1) << 2) as u8;
+                let entry = if node == EMPTY { EMPTY } else { self.tree.entry((node, position)) };
+                return if entry == EMPTY { ControlFlow::Continue(()) } else { f(entry, [0; 3]) };
+            }
             if let Some((slot, shift)) = self.tree.neighbor_slot(binning, &path, coord, d) {
                 let entry = self.tree.entry(slot);
                 if entry != EMPTY {
