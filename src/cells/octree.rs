@@ -104,6 +104,30 @@ impl Octree {
         path
     }
 
+    /// Step (3) for the leaves in Morton order: `path` is the last leaf's, and `top` the
+    /// highest level whose child position differs from it (the nodes above are shared), or
+    /// depth - 1 for the first leaf (`path` then all zeros, the root's id). Walks from `top`
+    /// only, creating the missing nodes, and leaves the new leaf's path in `path`.
+    #[inline]
+    pub fn insert_next(&mut self, path: &mut LeafPath, coord: [u32; 3], top: usize) {
+        // The root is at level depth - 1 of every path, and of the first's zeros.
+        let mut node = path.stack[top];
+        for level in (0..=top).rev() {
+            let pos = child_position(coord, level);
+            path.stack[level] = node;
+            path.index[level] = pos;
+            if level > 0 {
+                let mut child = self.nodes[node as usize][pos as usize];
+                if child == EMPTY {
+                    child = self.nodes.len() as u32;
+                    self.nodes.push([EMPTY; 8]);
+                    self.nodes[node as usize][pos as usize] = child;
+                }
+                node = child;
+            }
+        }
+    }
+
     /// The path of an existing leaf's parent chain, or None when a node on the way is absent.
     #[inline]
     pub fn find(&self, coord: [u32; 3]) -> Option<LeafPath> {
@@ -275,11 +299,19 @@ impl OctreeLeaves {
         if morton.whole_keys() {
             // Whole keys: a run of equal keys is one leaf, the runs already in Morton order.
             morton.leaf_starts(&mut self.sorted.start);
+            let mut path = LeafPath { stack: [0; MAX_DEPTH], index: [0; MAX_DEPTH] };
+            let mut last = None;
             for leaf in 0..self.sorted.start.len() - 1 {
-                let coord = morton_coord(morton.keys()[self.sorted.start[leaf] as usize]);
-                let slot = self.tree.insert(coord).slot();
-                self.tree.set_entry(slot, leaf as u32);
+                let key = morton.keys()[self.sorted.start[leaf] as usize];
+                // Three key bits a level: the highest bit that differs from the last leaf's
+                // key is the highest level whose child position differs.
+                let top =
+                    last.map_or(self.tree.depth - 1, |last: u64| (63 - (last ^ key).leading_zeros()) as usize / 3);
+                let coord = morton_coord(key);
+                self.tree.insert_next(&mut path, coord, top);
+                self.tree.set_entry(path.slot(), leaf as u32);
                 self.leaf_coord.push(coord);
+                last = Some(key);
             }
             self.sorted.gather(binning, &morton.order, parallel);
             self.sorted.bound_leaves(binning, |leaf| (self.leaf_coord[leaf], 1));
