@@ -86,21 +86,7 @@ impl Octree {
     #[inline]
     pub fn insert_cell(&mut self, coord: [u32; 3], level: usize) -> LeafPath {
         let mut path = LeafPath { stack: [0; MAX_DEPTH], index: [0; MAX_DEPTH] };
-        let mut node = Self::ROOT;
-        for level in (level..self.depth).rev() {
-            let pos = child_position(coord, level);
-            path.stack[level] = node;
-            path.index[level] = pos;
-            if level > 0 {
-                let mut child = self.nodes[node as usize][pos as usize];
-                if child == EMPTY {
-                    child = self.nodes.len() as u32;
-                    self.nodes.push([EMPTY; 8]);
-                    self.nodes[node as usize][pos as usize] = child;
-                }
-                node = child;
-            }
-        }
+        self.walk_creating(&mut path, coord, self.depth - 1, level);
         path
     }
 
@@ -110,9 +96,15 @@ impl Octree {
     /// only, creating the missing nodes, and leaves the new leaf's path in `path`.
     #[inline]
     pub fn insert_next(&mut self, path: &mut LeafPath, coord: [u32; 3], top: usize) {
-        // The root is at level depth - 1 of every path, and of the first's zeros.
+        self.walk_creating(path, coord, top, 0);
+    }
+
+    /// Walks from the node `path.stack[top]` (the root at depth - 1) down to level `bottom`
+    /// towards leaf `coord`, creating the missing nodes and filling `path` on the way.
+    #[inline(always)]
+    fn walk_creating(&mut self, path: &mut LeafPath, coord: [u32; 3], top: usize, bottom: usize) {
         let mut node = path.stack[top];
-        for level in (0..=top).rev() {
+        for level in (bottom..=top).rev() {
             let pos = child_position(coord, level);
             path.stack[level] = node;
             path.index[level] = pos;
