@@ -3,7 +3,8 @@
  * (jittered simple cubic at density 0.8442, periodic cube, half list with shifts, one thread),
  * with each algorithm. Prints the fastest and the median of many calls. With the argument
  * `threads`: one against two threads (AUTO) at 32,768 points (direct, Verlet filter, ghosts) and
- * 1,000,000 points, in alternating rounds, and the write bandwidth of one and two threads.
+ * 1,000,000 points, in alternating rounds, and what the machine allows two threads: the write
+ * bandwidth and independent arithmetic of one and two threads.
  *
  *   cc -O2 -Iinclude tools/c/small_calls.c -Ltarget/release -loctocell -Wl,-rpath,target/release -lm -lpthread
  */
@@ -112,8 +113,27 @@ static void thread_rounds(int side, int rounds, int calls, int mode) {
     free(points);
 }
 
+/* The fastest of 3 rounds of `work` on `whole` by this thread, into best[0], and of `work` on
+ * halves[0] here and halves[1] on a second thread at once, into best[1] (microseconds). */
+static void one_against_two(void *(*work)(void *), void *whole, void *halves[2], double best[2]) {
+    best[0] = best[1] = INFINITY;
+    for (int r = 0; r < 3; r++) {
+        double start = now_us();
+        work(whole);
+        double one = now_us() - start;
+        pthread_t other;
+        start = now_us();
+        pthread_create(&other, NULL, work, halves[1]);
+        work(halves[0]);
+        pthread_join(other, NULL);
+        double two = now_us() - start;
+        best[0] = one < best[0] ? one : best[0];
+        best[1] = two < best[1] ? two : best[1];
+    }
+}
+
 /* What the memory allows two threads: streaming writes of 512 MB by one thread, then by two
- * (each half), fastest of 3. A list is written once, so this bounds its share of the speedup. */
+ * (each half). A list is written once, so this bounds its share of the speedup. */
 struct stripe {
     uint64_t *data;
     size_t n;
@@ -130,28 +150,53 @@ static void *write_stripe(void *arg) {
 static void write_bandwidth(void) {
     size_t n = (size_t)64 << 20;
     uint64_t *data = malloc(n * sizeof(uint64_t));
-    double best[2] = {INFINITY, INFINITY};
-    write_stripe(&(struct stripe){data, n}); /* map the pages first */
-    for (int r = 0; r < 3; r++) {
-        double start = now_us();
-        write_stripe(&(struct stripe){data, n});
-        double one = now_us() - start;
-        struct stripe halves[2] = {{data, n / 2}, {data + n / 2, n - n / 2}};
-        pthread_t other;
-        start = now_us();
-        pthread_create(&other, NULL, write_stripe, &halves[1]);
-        write_stripe(&halves[0]);
-        pthread_join(other, NULL);
-        double two = now_us() - start;
-        best[0] = one < best[0] ? one : best[0];
-        best[1] = two < best[1] ? two : best[1];
-    }
+    struct stripe whole = {data, n}, halves[2] = {{data, n / 2}, {data + n / 2, n - n / 2}};
+    write_stripe(&whole); /* map the pages first */
+    double best[2];
+    one_against_two(write_stripe, &whole, (void *[]){&halves[0], &halves[1]}, best);
     double bytes = (double)(n * sizeof(uint64_t));
     printf("streaming writes of %.0f MB: 1 thread %.2f GB/s, 2 threads %.2f GB/s (%.2fx)\n", bytes / 1e6,
            1e-3 * bytes / best[0], 1e-3 * bytes / best[1], best[0] / best[1]);
     volatile uint64_t sink = data[n / 3];
     (void)sink;
     free(data);
+}
+
+/* What the cores allow two threads: independent multiply-adds on 16 doubles (no memory
+ * traffic), by one thread and then by two (each half the rounds). A search is bounded by this
+ * and by the write bandwidth above. */
+struct chains {
+    long rounds;
+    double result;
+};
+
+static void *run_chains(void *arg) {
+    struct chains *c = arg;
+    double x[16];
+    for (int k = 0; k < 16; k++) {
+        x[k] = 1.0 + k;
+    }
+    for (long r = 0; r < c->rounds; r++) {
+        for (int k = 0; k < 16; k++) {
+            x[k] = x[k] * 0.9999999 + 1e-7;
+        }
+    }
+    c->result = 0.0;
+    for (int k = 0; k < 16; k++) {
+        c->result += x[k];
+    }
+    return NULL;
+}
+
+static void compute_ceiling(void) {
+    long rounds = 100000000;
+    struct chains whole = {rounds, 0.0}, halves[2] = {{rounds / 2, 0.0}, {rounds / 2, 0.0}};
+    double best[2];
+    one_against_two(run_chains, &whole, (void *[]){&halves[0], &halves[1]}, best);
+    volatile double sink = whole.result + halves[0].result + halves[1].result;
+    (void)sink;
+    printf("independent multiply-adds: 1 thread %.1f ms, 2 threads %.1f ms (%.2fx)\n", 1e-3 * best[0],
+           1e-3 * best[1], best[0] / best[1]);
 }
 
 int main(int argc, char **argv) {
@@ -161,6 +206,7 @@ int main(int argc, char **argv) {
         }
         thread_rounds(100, 4, 2, 0);
         write_bandwidth();
+        compute_ceiling();
         return 0;
     }
     if (argc > 1) { /* one case, for a profiler */
