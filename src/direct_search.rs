@@ -176,7 +176,7 @@ impl DirectSearch {
             let mergeable = self.binning.reach == [1; 3];
             let counted = mergeable
                 && matches!(options.algorithm, Algorithm::Grid | Algorithm::Auto)
-                && few_grid_cells(&self.binning);
+                && few_grid_cells(&self.binning).is_some();
             let (morton, grid, binning, merged) = (&mut self.morton, &mut self.grid, &mut self.binning, &mut merged);
             let owned = owned_points(binning.wrapped.len(), options.ghosts);
             self.parallel.install(threads, || {
@@ -391,15 +391,15 @@ fn auto_brute_force(binning: &Binning) -> bool {
 /// The second rule of [`Algorithm::Auto`]: the dense grid when its cells are few per point
 /// and the leaves merged by fewer than `AUTO_OCTREE_MERGED` levels, else the octree.
 fn auto_cells(binning: &Binning, merged: usize) -> Cells {
-    match grid_cells(binning) {
-        Ok(cells) if few_grid_cells(binning) && merged < AUTO_OCTREE_MERGED => Cells::Grid(cells),
+    match few_grid_cells(binning) {
+        Some(cells) if merged < AUTO_OCTREE_MERGED => Cells::Grid(cells),
         _ => Cells::Octree,
     }
 }
 
-/// Whether the grid of `binning` has at most `AUTO_GRID_CELLS_PER_POINT` cells per point: AUTO
+/// The grid's cell count when it has at most `AUTO_GRID_CELLS_PER_POINT` cells per point: AUTO
 /// may pick it, and its merge is decided on counts per cell (`Grid::sparse_levels`).
-fn few_grid_cells(binning: &Binning) -> bool {
+fn few_grid_cells(binning: &Binning) -> Option<usize> {
     let n = binning.wrapped.len() as f64;
-    grid_cells(binning).is_ok_and(|cells| cells as f64 <= AUTO_GRID_CELLS_PER_POINT * n)
+    grid_cells(binning).ok().filter(|&cells| cells as f64 <= AUTO_GRID_CELLS_PER_POINT * n)
 }

@@ -376,24 +376,24 @@ impl LeafSet for OctreeLeaves {
             nodes.around[13] = nodes.path.stack[0];
         }
         let cutoff = binning.squared_limit().sqrt();
-        let path = nodes.path;
+        let ParentNodes { path, known, around, .. } = nodes;
         self.sorted.for_each_near_direction(leaf, cutoff, &binning.half_stencil, |d| {
             if within_cube_step(binning, coord, d).is_some() {
                 // The step seen from the parent: the parent's offset and the child position.
                 let t = [0, 1, 2].map(|k| (coord[k] & 1) as i32 + d[k]);
                 let up = t.map(|t| t.div_euclid(2));
                 let k = ((up[0] + 1) * 9 + (up[1] + 1) * 3 + up[2] + 1) as usize;
-                if nodes.known & 1 << k == 0 {
-                    let slot = self.tree.adjacent_at(&path, up, 1);
-                    nodes.around[k] = slot.map_or(EMPTY, |slot| self.tree.entry(slot));
-                    nodes.known |= 1 << k;
+                if *known & 1 << k == 0 {
+                    let slot = self.tree.adjacent_at(path, up, 1);
+                    around[k] = slot.map_or(EMPTY, |slot| self.tree.entry(slot));
+                    *known |= 1 << k;
                 }
-                let node = nodes.around[k];
+                let node = around[k];
                 let position = (t[0] & 1 | (t[1] & 1) << 1 | (t[2] & 1) << 2) as u8;
                 let entry = if node == EMPTY { EMPTY } else { self.tree.entry((node, position)) };
                 return if entry == EMPTY { ControlFlow::Continue(()) } else { f(entry, [0; 3]) };
             }
-            if let Some((slot, shift)) = self.tree.neighbor_slot(binning, &path, coord, d) {
+            if let Some((slot, shift)) = self.tree.neighbor_slot(binning, path, coord, d) {
                 let entry = self.tree.entry(slot);
                 if entry != EMPTY {
                     return f(entry, shift);
