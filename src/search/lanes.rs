@@ -87,50 +87,46 @@ pub(crate) enum Limit<'a> {
     Reach { rho_i: f64, rho: &'a [f64] },
 }
 
-/// Bit k set when candidate k of `c` (columns of `LANES` entries), seen from `xi` through the
-/// shift vectors `v` (when given), is within `limit`. Entries may be NaN: never within.
+/// Bit k set when candidate k of the columns `c` (whole groups of `LANES`, at most 64
+/// candidates), seen from `xi` through the shift vectors `v` (when given), is within `limit`.
+/// Entries may be NaN: never within. One call per block of candidates, so that the point's
+/// coordinates and the limit are broadcast once per block, not once per group of lanes.
 #[inline(always)]
 #[allow(unsafe_code)]
-pub(crate) fn lane_mask(simd: Simd, xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f64]; 3]>, limit: Limit) -> u32 {
-    let c = c.map(|col| <&[f64; LANES]>::try_from(col).expect("LANES entries"));
-    let v = v.map(|v| v.map(|col| <&[f64; LANES]>::try_from(col).expect("LANES entries")));
-    let limit = match limit {
-        Limit::All(l) => Lanes::All(l),
-        Limit::Reach { rho_i, rho } => Lanes::Reach(rho_i, <&[f64; LANES]>::try_from(rho).expect("LANES entries")),
-    };
+pub(crate) fn block_mask(simd: Simd, xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f64]; 3]>, limit: Limit) -> u64 {
+    let n = c[0].len();
+    assert!(n.is_multiple_of(LANES) && n <= 64, "whole groups of lanes, at most 64");
+    assert!(c.iter().chain(v.iter().flatten()).all(|col| col.len() == n), "columns of one length");
+    if let Limit::Reach { rho, .. } = limit {
+        assert_eq!(rho.len(), n, "a reach radius per candidate");
+    }
     #[cfg(target_arch = "x86_64")]
     {
-        // SAFETY: `detect` returned this path only where the CPU has its features.
+        // SAFETY: `detect` returned this path only where the CPU has its features; the
+        // columns hold n entries, checked above.
         match simd {
-            Simd::Avx512 => return unsafe { x86::mask_avx512(xi, c, v, limit) },
-            Simd::Avx2 => return unsafe { x86::mask_avx2(xi, c, v, limit) },
+            Simd::Avx512 => return unsafe { x86::block_avx512(xi, c, v, limit) },
+            Simd::Avx2 => return unsafe { x86::block_avx2(xi, c, v, limit) },
             Simd::Portable => {}
         }
     }
     let _ = simd;
-    mask_portable(xi, c, v, limit)
-}
-
-/// [`Limit`] with its column as one register's worth.
-#[derive(Clone, Copy)]
-enum Lanes<'a> {
-    All(f64),
-    Reach(f64, &'a [f64; LANES]),
+    block_portable(xi, c, v, limit)
 }
 
 #[inline(always)]
-fn mask_portable(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: Lanes) -> u32 {
+fn block_portable(xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f64]; 3]>, limit: Limit) -> u64 {
     let mut mask = 0;
-    for k in 0..LANES {
+    for k in 0..c[0].len() {
         let mut r = [c[0][k] - xi[0], c[1][k] - xi[1], c[2][k] - xi[2]];
         if let Some(v) = v {
             r = [r[0] + v[0][k], r[1] + v[1][k], r[2] + v[2][k]];
         }
         let limit = match limit {
-            Lanes::All(l) => l,
-            Lanes::Reach(rho_i, rho) => (rho_i + rho[k]) * (rho_i + rho[k]),
+            Limit::All(l) => l,
+            Limit::Reach { rho_i, rho } => (rho_i + rho[k]) * (rho_i + rho[k]),
         };
-        mask |= ((super::norm2(r) <= limit) as u32) << k;
+        mask |= ((super::norm2(r) <= limit) as u64) << k;
     }
     mask
 }
@@ -138,80 +134,81 @@ fn mask_portable(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod x86 {
-    use super::{Lanes, LANES};
+    use super::{Limit, LANES};
     use std::arch::x86_64::*;
 
-    /// Only where the CPU has AVX-512F. (No closures here: they would not inherit the
-    /// target feature.)
-    #[target_feature(enable = "avx512f")]
-    #[inline]
-    pub fn mask_avx512(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: Lanes) -> u32 {
-        // SAFETY: each column holds LANES doubles, one register.
-        let (mut rx, mut ry, mut rz) = unsafe {
-            (
-                _mm512_sub_pd(_mm512_loadu_pd(c[0].as_ptr()), _mm512_set1_pd(xi[0])),
-                _mm512_sub_pd(_mm512_loadu_pd(c[1].as_ptr()), _mm512_set1_pd(xi[1])),
-                _mm512_sub_pd(_mm512_loadu_pd(c[2].as_ptr()), _mm512_set1_pd(xi[2])),
-            )
+    /// Only where the CPU has AVX-512F, with columns of whole groups of `LANES` (at most 64
+    /// entries, all of one length). Without a target feature of its own, so that it is inlined
+    /// into the leaf loop compiled for AVX-512 (`search_leaves_avx512`), whose feature its
+    /// intrinsics then take: a function of its own was called once per block, out of line.
+    #[inline(always)]
+    pub unsafe fn block_avx512(xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f64]; 3]>, limit: Limit) -> u64 {
+        let (bx, by, bz) = (_mm512_set1_pd(xi[0]), _mm512_set1_pd(xi[1]), _mm512_set1_pd(xi[2]));
+        let (all, rho_i, rho) = match limit {
+            Limit::All(l) => (_mm512_set1_pd(l), _mm512_setzero_pd(), None),
+            Limit::Reach { rho_i, rho } => (_mm512_setzero_pd(), _mm512_set1_pd(rho_i), Some(rho)),
         };
-        if let Some(v) = v {
-            // SAFETY: as above.
+        let mut mask = 0u64;
+        for at in (0..c[0].len()).step_by(LANES) {
+            // SAFETY: the caller's columns hold at + LANES entries.
             unsafe {
-                rx = _mm512_add_pd(rx, _mm512_loadu_pd(v[0].as_ptr()));
-                ry = _mm512_add_pd(ry, _mm512_loadu_pd(v[1].as_ptr()));
-                rz = _mm512_add_pd(rz, _mm512_loadu_pd(v[2].as_ptr()));
+                let mut rx = _mm512_sub_pd(_mm512_loadu_pd(c[0].as_ptr().add(at)), bx);
+                let mut ry = _mm512_sub_pd(_mm512_loadu_pd(c[1].as_ptr().add(at)), by);
+                let mut rz = _mm512_sub_pd(_mm512_loadu_pd(c[2].as_ptr().add(at)), bz);
+                if let Some(v) = v {
+                    rx = _mm512_add_pd(rx, _mm512_loadu_pd(v[0].as_ptr().add(at)));
+                    ry = _mm512_add_pd(ry, _mm512_loadu_pd(v[1].as_ptr().add(at)));
+                    rz = _mm512_add_pd(rz, _mm512_loadu_pd(v[2].as_ptr().add(at)));
+                }
+                let d2 =
+                    _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(rx, rx), _mm512_mul_pd(ry, ry)), _mm512_mul_pd(rz, rz));
+                let limit = match rho {
+                    None => all,
+                    Some(rho) => {
+                        let s = _mm512_add_pd(rho_i, _mm512_loadu_pd(rho.as_ptr().add(at)));
+                        _mm512_mul_pd(s, s)
+                    }
+                };
+                mask |= (_mm512_cmp_pd_mask::<_CMP_LE_OQ>(d2, limit) as u64) << at;
             }
         }
-        let d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(rx, rx), _mm512_mul_pd(ry, ry)), _mm512_mul_pd(rz, rz));
-        let limit = match limit {
-            Lanes::All(l) => _mm512_set1_pd(l),
-            Lanes::Reach(rho_i, rho) => {
-                // SAFETY: `rho` holds LANES doubles.
-                let s = _mm512_add_pd(_mm512_set1_pd(rho_i), unsafe { _mm512_loadu_pd(rho.as_ptr()) });
-                _mm512_mul_pd(s, s)
-            }
-        };
-        _mm512_cmp_pd_mask::<_CMP_LE_OQ>(d2, limit) as u32
+        mask
     }
 
-    /// Only where the CPU has AVX2.
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    pub fn mask_avx2(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: Lanes) -> u32 {
-        half_avx2(xi, c, v, limit, 0) | half_avx2(xi, c, v, limit, 4) << 4
-    }
-
-    /// Lanes `at..at + 4` of [`mask_avx2`].
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn half_avx2(xi: [f64; 3], c: [&[f64; LANES]; 3], v: Option<[&[f64; LANES]; 3]>, limit: Lanes, at: usize) -> u32 {
-        debug_assert!(at + 4 <= LANES);
-        // SAFETY: each column holds LANES doubles, lanes at..at + 4 among them.
-        let (mut rx, mut ry, mut rz) = unsafe {
-            (
-                _mm256_sub_pd(_mm256_loadu_pd(c[0].as_ptr().add(at)), _mm256_set1_pd(xi[0])),
-                _mm256_sub_pd(_mm256_loadu_pd(c[1].as_ptr().add(at)), _mm256_set1_pd(xi[1])),
-                _mm256_sub_pd(_mm256_loadu_pd(c[2].as_ptr().add(at)), _mm256_set1_pd(xi[2])),
-            )
+    /// Only where the CPU has AVX2, with columns as for [`block_avx512`]: 4 lanes a register.
+    /// Inlined into `search_leaves_avx2`, as [`block_avx512`] is.
+    #[inline(always)]
+    pub unsafe fn block_avx2(xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f64]; 3]>, limit: Limit) -> u64 {
+        let (bx, by, bz) = (_mm256_set1_pd(xi[0]), _mm256_set1_pd(xi[1]), _mm256_set1_pd(xi[2]));
+        let (all, rho_i, rho) = match limit {
+            Limit::All(l) => (_mm256_set1_pd(l), _mm256_setzero_pd(), None),
+            Limit::Reach { rho_i, rho } => (_mm256_setzero_pd(), _mm256_set1_pd(rho_i), Some(rho)),
         };
-        if let Some(v) = v {
-            // SAFETY: as above.
+        let mut mask = 0u64;
+        for at in (0..c[0].len()).step_by(4) {
+            // SAFETY: the caller's columns hold at + 4 entries (whole groups of LANES).
             unsafe {
-                rx = _mm256_add_pd(rx, _mm256_loadu_pd(v[0].as_ptr().add(at)));
-                ry = _mm256_add_pd(ry, _mm256_loadu_pd(v[1].as_ptr().add(at)));
-                rz = _mm256_add_pd(rz, _mm256_loadu_pd(v[2].as_ptr().add(at)));
+                let mut rx = _mm256_sub_pd(_mm256_loadu_pd(c[0].as_ptr().add(at)), bx);
+                let mut ry = _mm256_sub_pd(_mm256_loadu_pd(c[1].as_ptr().add(at)), by);
+                let mut rz = _mm256_sub_pd(_mm256_loadu_pd(c[2].as_ptr().add(at)), bz);
+                if let Some(v) = v {
+                    rx = _mm256_add_pd(rx, _mm256_loadu_pd(v[0].as_ptr().add(at)));
+                    ry = _mm256_add_pd(ry, _mm256_loadu_pd(v[1].as_ptr().add(at)));
+                    rz = _mm256_add_pd(rz, _mm256_loadu_pd(v[2].as_ptr().add(at)));
+                }
+                let d2 =
+                    _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)), _mm256_mul_pd(rz, rz));
+                let limit = match rho {
+                    None => all,
+                    Some(rho) => {
+                        let s = _mm256_add_pd(rho_i, _mm256_loadu_pd(rho.as_ptr().add(at)));
+                        _mm256_mul_pd(s, s)
+                    }
+                };
+                mask |= (_mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LE_OQ>(d2, limit)) as u64) << at;
             }
         }
-        let d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)), _mm256_mul_pd(rz, rz));
-        let limit = match limit {
-            Lanes::All(l) => _mm256_set1_pd(l),
-            Lanes::Reach(rho_i, rho) => {
-                // SAFETY: `rho` holds LANES doubles, lanes at..at + 4 among them.
-                let s = _mm256_add_pd(_mm256_set1_pd(rho_i), unsafe { _mm256_loadu_pd(rho.as_ptr().add(at)) });
-                _mm256_mul_pd(s, s)
-            }
-        };
-        _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LE_OQ>(d2, limit)) as u32
+        mask
     }
 }
 
@@ -219,8 +216,9 @@ mod x86 {
 mod tests {
     use super::*;
 
-    /// Random columns with values near the limit, NaN entries, and shift vectors: every path
-    /// the CPU has gives the portable path's mask.
+    /// Random blocks of 8 to 64 candidates with values near the limit, NaN entries, and shift
+    /// vectors: every path the CPU has gives the portable path's mask, and the portable mask is
+    /// the scalar test of each candidate.
     #[test]
     fn every_path_gives_the_portable_mask() {
         let mut state = 99u64;
@@ -231,43 +229,48 @@ mod tests {
         let paths: Vec<Simd> =
             [Simd::Portable, Simd::Avx2, Simd::Avx512].into_iter().filter(|&s| s <= best_available()).collect();
         for round in 0..20000 {
+            let n = LANES * (1 + round % 8);
             let xi = [random() * 3.0, random() * 3.0, random() * 3.0];
-            let mut cols = [[0.0; LANES]; 3];
-            let mut shifts = [[0.0; LANES]; 3];
-            for k in 0..LANES {
+            let mut cols = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+            let mut shifts = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+            for k in 0..n {
                 for a in 0..3 {
                     cols[a][k] = xi[a] + (random() - 0.5) * 2.0;
                     shifts[a][k] = (random() - 0.5) * 0.1;
                 }
-                if round % 7 == 0 && k == 3 {
+                if round % 7 == 0 && k % 8 == 3 {
                     cols[1][k] = f64::NAN;
                 }
             }
             // A limit equal to one candidate's squared distance: the inclusive edge.
-            let r = [cols[0][2] - xi[0], cols[1][2] - xi[1], cols[2][2] - xi[2]];
+            let edge = n - 6;
+            let r = [cols[0][edge] - xi[0], cols[1][edge] - xi[1], cols[2][edge] - xi[2]];
             let limit = if round % 2 == 0 { crate::search::norm2(r) } else { 0.5 };
             let c = [&cols[0][..], &cols[1][..], &cols[2][..]];
             let v = [&shifts[0][..], &shifts[1][..], &shifts[2][..]];
-            let rho: Vec<f64> = (0..LANES).map(|_| random()).collect();
+            let rho: Vec<f64> = (0..n).map(|_| random()).collect();
             let rho_i = random();
             for shifted in [None, Some(v)] {
-                let want = lane_mask(Simd::Portable, xi, c, shifted, Limit::All(limit));
+                let want = block_mask(Simd::Portable, xi, c, shifted, Limit::All(limit));
                 let reach = Limit::Reach { rho_i, rho: &rho };
-                let want_reach = lane_mask(Simd::Portable, xi, c, shifted, reach);
-                for k in 0..LANES {
+                let want_reach = block_mask(Simd::Portable, xi, c, shifted, reach);
+                for k in 0..n {
                     let mut r = [cols[0][k] - xi[0], cols[1][k] - xi[1], cols[2][k] - xi[2]];
                     if let Some(v) = shifted {
                         r = [r[0] + v[0][k], r[1] + v[1][k], r[2] + v[2][k]];
                     }
-                    let within = crate::search::norm2(r) <= (rho_i + rho[k]) * (rho_i + rho[k]);
-                    assert_eq!(want_reach >> k & 1 == 1, within, "lane {k} of the reach limit");
+                    let d2 = crate::search::norm2(r);
+                    assert_eq!(want >> k & 1 == 1, d2 <= limit, "candidate {k} of {n}");
+                    let within = d2 <= (rho_i + rho[k]) * (rho_i + rho[k]);
+                    assert_eq!(want_reach >> k & 1 == 1, within, "candidate {k} of {n}, reach limit");
                 }
+                assert_eq!(want.checked_shr(n as u32).unwrap_or(0), 0, "no bit beyond the block");
                 for &path in &paths {
-                    assert_eq!(lane_mask(path, xi, c, shifted, Limit::All(limit)), want, "{path:?} round {round}");
-                    assert_eq!(lane_mask(path, xi, c, shifted, reach), want_reach, "{path:?} reach, round {round}");
+                    assert_eq!(block_mask(path, xi, c, shifted, Limit::All(limit)), want, "{path:?} round {round}");
+                    assert_eq!(block_mask(path, xi, c, shifted, reach), want_reach, "{path:?} reach, round {round}");
                 }
                 if round % 2 == 0 && shifted.is_none() {
-                    assert_ne!(want & 1 << 2, 0, "the candidate at the limit passes");
+                    assert_ne!(want & 1 << edge, 0, "the candidate at the limit passes");
                 }
             }
         }

@@ -7,7 +7,7 @@ use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::geometry::binning::Binning;
 use crate::geometry::simulation_box::Basis;
 use crate::memory::vec_bytes;
-use crate::search::lanes::{lane_mask, Limit, Simd, LANES};
+use crate::search::lanes::{block_mask, Limit, Simd, LANES};
 use crate::search::{input_shift, norm2, pair_vector, HitRows, PairSink, BLOCK};
 use std::ops::{ControlFlow, Range};
 
@@ -182,7 +182,7 @@ const NEIGHBORHOOD_POINTS: usize = 1 << 16;
 /// neighbours hold more than `NEIGHBORHOOD_POINTS` points they are gathered in batches.
 ///
 /// Compiled once per instruction set (AVX-512, AVX2, portable) and picked at run time by
-/// [`Simd::detect`]; the distance tests take the matching path of [`lane_mask`]. Rust never
+/// [`Simd::detect`]; the distance tests take the matching path of [`block_mask`]. Rust never
 /// fuses or reorders floating-point operations, so every path gives the same bits.
 pub(crate) fn search_leaves<L: LeafSet, S: PairSink>(
     binning: &Binning,
@@ -462,41 +462,21 @@ fn point_against_run<const SHIFTED: bool, const REACH: bool, const GEOMETRY: boo
     };
     let (i, image) = (sorted.order[si], &sorted.image);
     let rho_i = if REACH { sorted.rho[si] } else { 0.0 };
-    let limit_of = |lanes: Range<usize>| {
-        if REACH {
-            Limit::Reach { rho_i, rho: &c.rho[lanes] }
-        } else {
-            Limit::All(limit)
-        }
-    };
-    // Blocks of up to `BLOCK` candidates: the masks of their lanes first (no branch), then the
+    // Blocks of up to `BLOCK` candidates: the mask of their lanes first (no branch), then the
     // accepted ones, few of them.
     let mut start = run.start;
     while start < run.end {
         let len = (run.end - start).min(BLOCK);
-        let groups = len.div_ceil(LANES);
-        let end = start + groups * LANES;
-        let mut hits = 0u64;
-        let (xs, ys, zs) = (&c.x[start..end], &c.y[start..end], &c.z[start..end]);
-        if SHIFTED {
-            let k = start - c.shifted;
-            let (vx, vy, vz) =
-                (&c.vx[k..k + groups * LANES], &c.vy[k..k + groups * LANES], &c.vz[k..k + groups * LANES]);
-            for g in 0..groups {
-                let lanes = g * LANES..(g + 1) * LANES;
-                let v = [&vx[lanes.clone()], &vy[lanes.clone()], &vz[lanes.clone()]];
-                let columns = [&xs[lanes.clone()], &ys[lanes.clone()], &zs[lanes.clone()]];
-                let limit = limit_of(start + lanes.start..start + lanes.end);
-                hits |= (lane_mask(simd, xi, columns, Some(v), limit) as u64) << (g * LANES);
-            }
+        let end = start + len.div_ceil(LANES) * LANES;
+        let columns = [&c.x[start..end], &c.y[start..end], &c.z[start..end]];
+        let limit = if REACH { Limit::Reach { rho_i, rho: &c.rho[start..end] } } else { Limit::All(limit) };
+        let mut hits = if SHIFTED {
+            let k = start - c.shifted..end - c.shifted;
+            let v = [&c.vx[k.clone()], &c.vy[k.clone()], &c.vz[k]];
+            block_mask(simd, xi, columns, Some(v), limit)
         } else {
-            for g in 0..groups {
-                let lanes = g * LANES..(g + 1) * LANES;
-                let columns = [&xs[lanes.clone()], &ys[lanes.clone()], &zs[lanes.clone()]];
-                let limit = limit_of(start + lanes.start..start + lanes.end);
-                hits |= (lane_mask(simd, xi, columns, None, limit) as u64) << (g * LANES);
-            }
-        }
+            block_mask(simd, xi, columns, None, limit)
+        };
         hits &= u64::MAX >> (BLOCK - len);
         if hits != 0 {
             // The accepted candidates into rows, then to the sink at once.
