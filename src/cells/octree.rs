@@ -5,7 +5,7 @@
 //! lowest inner nodes hold one entry per child leaf (the paper's `hoc`): whatever the search
 //! stores there (the head of a point chain, or a leaf number). `EMPTY` marks an absent child.
 
-use crate::cells::adjacency::{adjacent_leaf, direction_block, MAX_DEPTH};
+use crate::cells::adjacency::{adjacent_leaf, direction_block, MAX_DEPTH, POS, UPPER};
 use crate::cells::levels::CoarseCells;
 use crate::cells::morton::{morton_coord, MortonSort};
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
@@ -238,19 +238,26 @@ impl Octree {
     }
 }
 
-/// The 27 lowest inner nodes around the parent of the last leaf met (the parent at the centre),
-/// found by Algorithm 2 one level up as the leaves ask for them: the up to 8 leaves of a parent
-/// come one after another in Morton order, and their 13 neighbours each lie in one of these
-/// nodes, so that a leaf's neighbour is one entry read, not a climb and a descent of its own.
+/// The 27 nodes around the node of each level on the path of the last leaf met (the node
+/// itself at the centre, index 13), so that a leaf's neighbour is one entry read, not a climb and
+/// a descent of its own.
+///
+/// Algorithm 2 climbs from a cell while its neighbour is not a sibling (`UPPER` >= 0), then
+/// descends along the mirrored positions (`POS`). A node's neighbour in direction d is therefore
+/// child `POS` of its parent (`UPPER` < 0) or of the parent's neighbour in direction `UPPER`:
+/// each level's 27 nodes are found from the level above by one table step each, and the climbs
+/// that the leaves below one node share are taken once. The leaves come in Morton order, depth
+/// first, so each node's 27 are found once per search.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ParentNodes {
     /// Coordinates of the parent (leaf coordinates / 2), and the path of its last leaf.
     parent: [u32; 3],
     path: LeafPath,
-    /// Bit k set when `around[k]` is looked up: the node at offset (k / 9 - 1, k / 3 % 3 - 1,
-    /// k % 3 - 1) in parents, or `EMPTY`.
-    known: u32,
-    around: [u32; 27],
+    /// `centre[d]`: the node at level d that `around[d]` belongs to (`EMPTY`: none yet).
+    centre: [u32; MAX_DEPTH],
+    /// `around[d][k]`: the node at level d at offset (k / 9 - 1, k / 3 % 3 - 1, k % 3 - 1) in
+    /// nodes of that level from `centre[d]`, or `EMPTY` (absent, or outside the cube).
+    around: [[u32; 27]; MAX_DEPTH],
 }
 
 impl Default for ParentNodes {
@@ -258,8 +265,58 @@ impl Default for ParentNodes {
         ParentNodes {
             parent: [u32::MAX; 3],
             path: LeafPath { stack: [0; MAX_DEPTH], index: [0; MAX_DEPTH] },
-            known: 0,
-            around: [EMPTY; 27],
+            centre: [EMPTY; MAX_DEPTH],
+            around: [[EMPTY; 27]; MAX_DEPTH],
+        }
+    }
+}
+
+/// The index among 27 (offsets (-1, -1, -1) to (1, 1, 1), the centre at 13) of a table block.
+#[inline(always)]
+fn around_index(block: usize) -> usize {
+    if block < 13 {
+        block
+    } else {
+        block + 1
+    }
+}
+
+impl ParentNodes {
+    /// Moves to the path of a leaf under a new parent: the levels whose node changed get their
+    /// 27 nodes again, from the root's down, each from the level above.
+    fn enter(&mut self, tree: &Octree, path: LeafPath) {
+        self.path = path;
+        let top = tree.depth - 1;
+        // The highest level whose node changed; every level below it changed too.
+        let Some(from) = (0..=top).rev().find(|&d| self.centre[d] != path.stack[d]) else {
+            return;
+        };
+        for d in (0..=from).rev() {
+            let mut around = [EMPTY; 27];
+            around[13] = path.stack[d];
+            if d < top {
+                for block in 0..26 {
+                    around[around_index(block)] = self.step(tree, d, block);
+                }
+            }
+            self.around[d] = around;
+            self.centre[d] = path.stack[d];
+        }
+    }
+
+    /// Algorithm 2's step from level d + 1 (whose 27 nodes are known) to the neighbour of the
+    /// path's node at level d in the direction of table `block`: child `POS` of the parent, or
+    /// of the parent's neighbour in direction `UPPER`.
+    #[inline(always)]
+    fn step(&self, tree: &Octree, d: usize, block: usize) -> u32 {
+        // The node at level d is child `p` of the node at level d + 1.
+        let k = 8 * block + self.path.index[d + 1] as usize;
+        let host =
+            if UPPER[k] < 0 { self.path.stack[d + 1] } else { self.around[d + 1][around_index(UPPER[k] as usize / 8)] };
+        if host == EMPTY {
+            EMPTY
+        } else {
+            tree.nodes[host as usize][POS[k] as usize]
         }
     }
 }
@@ -371,29 +428,21 @@ impl LeafSet for OctreeLeaves {
             // A sibling of the last leaf: the same path but for the last step.
             nodes.path.index[0] = child_position(coord, 0);
         } else {
-            nodes.path = self.tree.find(coord).expect("every numbered leaf is in the tree");
-            (nodes.parent, nodes.known) = (parent, 1 << 13);
-            nodes.around[13] = nodes.path.stack[0];
+            nodes.enter(&self.tree, self.tree.find(coord).expect("every numbered leaf is in the tree"));
+            nodes.parent = parent;
         }
         let cutoff = binning.squared_limit().sqrt();
-        let ParentNodes { path, known, around, .. } = nodes;
         self.sorted.for_each_near_direction(leaf, cutoff, &binning.half_stencil, |d| {
             if within_cube_step(binning, coord, d).is_some() {
                 // The step seen from the parent: the parent's offset and the child position.
                 let t = [0, 1, 2].map(|k| (coord[k] & 1) as i32 + d[k]);
                 let up = t.map(|t| t.div_euclid(2));
-                let k = ((up[0] + 1) * 9 + (up[1] + 1) * 3 + up[2] + 1) as usize;
-                if *known & 1 << k == 0 {
-                    let slot = self.tree.adjacent_at(path, up, 1);
-                    around[k] = slot.map_or(EMPTY, |slot| self.tree.entry(slot));
-                    *known |= 1 << k;
-                }
-                let node = around[k];
+                let node = nodes.around[0][((up[0] + 1) * 9 + (up[1] + 1) * 3 + up[2] + 1) as usize];
                 let position = (t[0] & 1 | (t[1] & 1) << 1 | (t[2] & 1) << 2) as u8;
                 let entry = if node == EMPTY { EMPTY } else { self.tree.entry((node, position)) };
                 return if entry == EMPTY { ControlFlow::Continue(()) } else { f(entry, [0; 3]) };
             }
-            if let Some((slot, shift)) = self.tree.neighbor_slot(binning, path, coord, d) {
+            if let Some((slot, shift)) = self.tree.neighbor_slot(binning, &nodes.path, coord, d) {
                 let entry = self.tree.entry(slot);
                 if entry != EMPTY {
                     return f(entry, shift);
@@ -433,6 +482,39 @@ mod tests {
         for (dims, depth) in [([1, 1, 1], 1), ([2, 1, 1], 1), ([3, 1, 1], 2), ([4, 4, 4], 2), ([5, 2, 9], 4)] {
             t.reset(dims);
             assert_eq!(t.depth(), depth, "{dims:?}");
+        }
+    }
+
+    /// The 27 nodes `ParentNodes` keeps at each level are those Algorithm 2 finds for that
+    /// level's node on its own (`adjacent_at`), on a sparse random tree, leaf after leaf in
+    /// Morton order as the search meets them.
+    #[test]
+    fn parent_nodes_are_algorithm_2s_neighbours() {
+        let mut state = 5u64;
+        let mut random = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 33) as u32 % 32
+        };
+        let mut t = Octree::default();
+        t.reset([32, 32, 32]);
+        let mut coords: Vec<[u32; 3]> = (0..300).map(|_| [random(), random(), random()]).collect();
+        coords.sort_by_key(|&c| crate::cells::morton::morton_key(c));
+        coords.dedup();
+        for &c in &coords {
+            t.insert(c);
+        }
+        let mut nodes = ParentNodes::default();
+        for &c in &coords {
+            let path = t.find(c).expect("inserted");
+            nodes.enter(&t, path);
+            for d in 0..t.depth {
+                assert_eq!(nodes.centre[d], path.stack[d]);
+                for k in (0..27).filter(|&k| k != 13) {
+                    let dir = [k as i32 / 9 - 1, k as i32 / 3 % 3 - 1, k as i32 % 3 - 1];
+                    let want = t.adjacent_at(&path, dir, d + 1).map_or(EMPTY, |slot| t.entry(slot));
+                    assert_eq!(nodes.around[d][k], want, "leaf {c:?}, level {d}, direction {dir:?}");
+                }
+            }
         }
     }
 
