@@ -321,6 +321,9 @@ impl ParentNodes {
     }
 }
 
+/// Leaves this many cutoffs wide (and wider) get boxes ([`OctreeLeaves::bound_leaves`]).
+const BOXED_LEAF_CUTOFFS: f64 = 3.0;
+
 /// The octree with points sorted by leaf in Morton order, for the leaf-pair traversal.
 #[derive(Debug, Default)]
 pub(crate) struct OctreeLeaves {
@@ -363,7 +366,7 @@ impl OctreeLeaves {
                 last = Some(key);
             }
             self.sorted.gather(binning, &morton.order, parallel);
-            self.sorted.bound_leaves(binning, |leaf| (self.leaf_coord[leaf], 1));
+            self.bound_leaves(binning);
             self.leaf = Vec::new();
             return;
         }
@@ -395,7 +398,23 @@ impl OctreeLeaves {
             self.leaf_coord[*leaf as usize] = coord;
         }
         self.sorted.sort(binning, &self.leaf, leaves, parallel);
-        self.sorted.bound_leaves(binning, |leaf| (self.leaf_coord[leaf], 1));
+        self.bound_leaves(binning);
+    }
+
+    /// The leaves' boxes and margins, which let the search skip neighbours beyond the cutoff,
+    /// where they pay for their cost: on leaves at least `BOXED_LEAF_CUTOFFS` cutoffs wide
+    /// (a gas's merged leaves), whose points are mostly farther than the cutoff from a face.
+    /// Narrower leaves skip too few (bench_native, octree, 4 interleaved rounds: the 10,000
+    /// gas, leaves of 4 cutoffs, 1.52 ms with boxes and 1.71 without; the open floor, leaves
+    /// of 2 cutoffs, 7.69 with and 7.37 without; the 32,768 liquid, 1 cutoff, 11.62 with and
+    /// 11.10 without).
+    fn bound_leaves(&mut self, binning: &Binning) {
+        let cutoff = binning.squared_limit().sqrt();
+        if binning.leaf_width.iter().all(|&w| w >= BOXED_LEAF_CUTOFFS * cutoff) {
+            self.sorted.bound_leaves(binning, |leaf| (self.leaf_coord[leaf], 1));
+        } else {
+            self.sorted.unbound_leaves();
+        }
     }
 
     /// Tree nodes, leaf starts and leaf coordinates: the part that follows space.

@@ -24,7 +24,8 @@ pub(crate) struct SortedPoints {
     /// then take (rho_i + rho_j)^2 as the limit of each candidate.
     pub rho: Vec<f64>,
     /// Each leaf's bounding box, when the leaf set bounds its leaves (`bound_leaves`: the
-    /// octree's leaves, which are all occupied; not the dense grid's cells): the search skips
+    /// octree's leaves, which are all occupied, where they are wide; not the dense grid's
+    /// cells): the search skips
     /// a neighbour whose box is beyond the cutoff of the leaf's box, as GROMACS's cluster
     /// lists do, so that a sparse leaf gathers and tests fewer candidates.
     pub bounds: Vec<Bounds>,
@@ -154,6 +155,13 @@ impl SortedPoints {
             coordinates((((x, y), z), order));
             images((&mut self.image, order));
         }
+    }
+
+    /// No boxes or margins: the search tests every neighbour of a leaf.
+    pub fn unbound_leaves(&mut self) {
+        self.bounds.clear();
+        self.leaf_rho.clear();
+        self.margins.clear();
     }
 
     /// Fills `bounds`, `leaf_rho` when the points have reach radii, and `margins`, from the
