@@ -21,10 +21,31 @@ fn spread(v: u32) -> u64 {
     x
 }
 
+/// `spread` of every value below 2^10 (4 KB): cubes of up to 2^10 leaves a side, all the
+/// sorts but the largest, take their keys from it, three reads instead of 45 shifts and masks
+/// (the keys were a third of the sort's time on the 10,000 gas).
+const SPREAD_10: [u32; 1 << 10] = {
+    let mut table = [0u32; 1 << 10];
+    let mut v = 0;
+    while v < 1 << 10 {
+        let mut bit = 0;
+        while bit < 10 {
+            table[v] |= ((v as u32 >> bit) & 1) << (3 * bit);
+            bit += 1;
+        }
+        v += 1;
+    }
+    table
+};
+
 /// The Morton key of leaf coordinates below 2^21 per axis: bit 3l + a is bit l of axis a, the
 /// child position of the octree (bit 0 = x) at every level.
 #[inline(always)]
 pub(crate) fn morton_key(c: [u32; 3]) -> u64 {
+    if (c[0] | c[1] | c[2]) < 1 << 10 {
+        let t = |v: u32| SPREAD_10[v as usize] as u64;
+        return t(c[0]) | t(c[1]) << 1 | t(c[2]) << 2;
+    }
     spread(c[0]) | spread(c[1]) << 1 | spread(c[2]) << 2
 }
 
@@ -420,6 +441,11 @@ mod tests {
         assert_eq!(morton_key([2, 0, 0]), 8);
         let top = (1 << 21) - 1;
         assert_eq!(morton_key([top, top, top]), (1u64 << 63) - 1);
+        // The table of small coordinates is the spread of each.
+        for v in 0..1 << 10 {
+            assert_eq!(SPREAD_10[v as usize] as u64, spread(v), "{v}");
+            assert_eq!(morton_key([v, 1023 - v, v / 3]), spread(v) | spread(1023 - v) << 1 | spread(v / 3) << 2);
+        }
         let mut random = numbers(99);
         for _ in 0..1000 {
             let c = [random() & top, random() & top, random() & top];
