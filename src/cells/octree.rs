@@ -321,8 +321,22 @@ impl ParentNodes {
     }
 }
 
-/// Leaves this many cutoffs wide (and wider) get boxes ([`OctreeLeaves::bound_leaves`]).
-const BOXED_LEAF_CUTOFFS: f64 = 3.0;
+/// The share of a leaf's half-stencil neighbours its box must skip for the boxes to be kept
+/// ([`OctreeLeaves::bound_leaves`]).
+const BOXES_PAY: f64 = 0.25;
+
+/// The share of the 13 half-stencil neighbours (3 across a face, 6 across an edge, 4 across a
+/// corner) whose box lies beyond the cutoff of a leaf's, for leaves `width` cutoffs wide
+/// holding `points` points spread uniformly: a neighbour across j faces is skipped when no
+/// point lies within the cutoff of all j faces, each point missing them with probability
+/// 1 - width^-j.
+fn skipped_share(width: f64, points: f64) -> f64 {
+    if width <= 1.0 {
+        return 0.0;
+    }
+    let missed = |faces: i32| (1.0 - width.powi(-faces)).powf(points);
+    (3.0 * missed(1) + 6.0 * missed(2) + 4.0 * missed(3)) / 13.0
+}
 
 /// The octree with points sorted by leaf in Morton order, for the leaf-pair traversal.
 #[derive(Debug, Default)]
@@ -402,15 +416,18 @@ impl OctreeLeaves {
     }
 
     /// The leaves' boxes and margins, which let the search skip neighbours beyond the cutoff,
-    /// where they pay for their cost: on leaves at least `BOXED_LEAF_CUTOFFS` cutoffs wide
-    /// (a gas's merged leaves), whose points are mostly farther than the cutoff from a face.
-    /// Narrower leaves skip too few (bench_native, octree, 4 interleaved rounds: the 10,000
-    /// gas, leaves of 4 cutoffs, 1.52 ms with boxes and 1.71 without; the open floor, leaves
-    /// of 2 cutoffs, 7.69 with and 7.37 without; the 32,768 liquid, 1 cutoff, 11.62 with and
-    /// 11.10 without).
+    /// where they pay for their cost: when they would skip at least `BOXES_PAY` of the 13
+    /// half-stencil neighbours ([`skipped_share`]). Where they skip fewer, they cost more than
+    /// the tests they save (bench_native, octree, 4 interleaved rounds, with and without:
+    /// the 10,000 gas at 2 merged levels, a share of 0.52, 1.52 and 1.71 ms; at 1 level, 0.59,
+    /// 2.07 and 3.07 ms; the open floor at 1 level, 0.12, 7.69 and 7.37 ms; the 32,768 liquid,
+    /// 0, 11.62 and 11.10 ms).
     fn bound_leaves(&mut self, binning: &Binning) {
+        let leaves = self.sorted.start.len() - 1;
+        let per_leaf = self.sorted.order.len() as f64 / leaves.max(1) as f64;
         let cutoff = binning.squared_limit().sqrt();
-        if binning.leaf_width.iter().all(|&w| w >= BOXED_LEAF_CUTOFFS * cutoff) {
+        let width = binning.leaf_width.iter().fold(f64::INFINITY, |w, &l| w.min(l)) / cutoff;
+        if skipped_share(width, per_leaf) >= BOXES_PAY {
             self.sorted.bound_leaves(binning, |leaf| (self.leaf_coord[leaf], 1));
         } else {
             self.sorted.unbound_leaves();
