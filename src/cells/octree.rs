@@ -420,7 +420,7 @@ impl OctreeLeaves {
     /// half-stencil neighbours ([`skipped_share`]). Where they skip fewer, they cost more than
     /// the tests they save (bench_native, octree, 4 interleaved rounds, with and without:
     /// the 10,000 gas at 2 merged levels, a share of 0.52, 1.52 and 1.71 ms; at 1 level, 0.59,
-    /// 2.07 and 3.07 ms; the open floor at 1 level, 0.12, 7.69 and 7.37 ms; the 32,768 liquid,
+    /// 1.97 and 2.95 ms; the open floor at 1 level, 0.12, 7.69 and 7.37 ms; the 32,768 liquid,
     /// 0, 11.62 and 11.10 ms).
     fn bound_leaves(&mut self, binning: &Binning) {
         let leaves = self.sorted.start.len() - 1;
