@@ -1,5 +1,5 @@
-//! The distance test of one point against `LANES` candidates at once, in one AVX-512 register,
-//! two AVX2 registers, or portable code. Every path computes r = (x_j - x_i) (+ v) and then
+//! The distance tests of one point against a block of up to 64 candidates, `LANES` at a time:
+//! one AVX-512 register, two AVX2 registers, or portable code. Every path computes r = (x_j - x_i) (+ v) and then
 //! (r_x^2 + r_y^2) + r_z^2 with the IEEE operations of [`pair_vector`](super::pair_vector) and
 //! [`norm2`](super::norm2), which the compiler never fuses or reorders: the same bits, so the
 //! same pairs and the same distances, on every CPU.
@@ -9,7 +9,7 @@
 
 use std::sync::atomic::{AtomicU8, Ordering::Relaxed};
 
-/// Candidates per test.
+/// Candidates per group of lanes (one AVX-512 register); a block holds whole groups.
 pub(crate) const LANES: usize = 8;
 
 /// The instruction set of the distance tests, in increasing order. Every one gives the same
@@ -95,7 +95,7 @@ pub(crate) enum Limit<'a> {
 #[allow(unsafe_code)]
 pub(crate) fn block_mask(simd: Simd, xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f64]; 3]>, limit: Limit) -> u64 {
     let n = c[0].len();
-    assert!(n.is_multiple_of(LANES) && n <= 64, "whole groups of lanes, at most 64");
+    assert!(n.is_multiple_of(LANES) && n <= u64::BITS as usize, "whole groups of lanes, one bit each");
     assert!(c.iter().chain(v.iter().flatten()).all(|col| col.len() == n), "columns of one length");
     if let Limit::Reach { rho, .. } = limit {
         assert_eq!(rho.len(), n, "a reach radius per candidate");

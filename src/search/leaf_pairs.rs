@@ -470,13 +470,11 @@ fn point_against_run<const SHIFTED: bool, const REACH: bool, const GEOMETRY: boo
         let end = start + len.div_ceil(LANES) * LANES;
         let columns = [&c.x[start..end], &c.y[start..end], &c.z[start..end]];
         let limit = if REACH { Limit::Reach { rho_i, rho: &c.rho[start..end] } } else { Limit::All(limit) };
-        let mut hits = if SHIFTED {
+        let v = SHIFTED.then(|| {
             let k = start - c.shifted..end - c.shifted;
-            let v = [&c.vx[k.clone()], &c.vy[k.clone()], &c.vz[k]];
-            block_mask(simd, xi, columns, Some(v), limit)
-        } else {
-            block_mask(simd, xi, columns, None, limit)
-        };
+            [&c.vx[k.clone()], &c.vy[k.clone()], &c.vz[k]]
+        });
+        let mut hits = block_mask(simd, xi, columns, v, limit);
         hits &= u64::MAX >> (BLOCK - len);
         if hits != 0 {
             // The accepted candidates into rows, then to the sink at once.
