@@ -336,51 +336,80 @@ struct Extent {
     scale: f64,
 }
 
-/// The extent of the points on the open axes of `basis` and their coordinate scale, in one
-/// pass, or the error of the first coordinate that is not finite. Four points at a time into
-/// four sets of accumulators: a single running maximum is a chain of dependent instructions
-/// (the three passes this replaced took a tenth of a sparse search).
-fn extent(points: &[[f64; 3]], basis: &Basis) -> Result<Extent, Error> {
-    const WAYS: usize = 4;
-    let open: [bool; 3] = basis.periodic.map(|p| !p);
-    let any_open = open.contains(&true);
-    let mut lowest = [[f64::INFINITY; 3]; WAYS];
-    let mut highest = [[f64::NEG_INFINITY; 3]; WAYS];
-    let mut largest = [0.0f64; WAYS];
-    // 0 * x is 0 for a finite x and NaN otherwise: any NaN in the sum marks a bad point.
-    let mut finite = [0.0f64; WAYS];
-    let chunks = points.chunks_exact(WAYS);
-    let rest = chunks.remainder();
-    let mut add = |w: usize, p: &[f64; 3]| {
+/// One set of `extent`'s running values, per axis: the lowest and highest fractional
+/// coordinate, the largest magnitude, and a sum of 0 * x that only a coordinate that is not
+/// finite makes NaN.
+#[derive(Clone, Copy)]
+struct Running {
+    lowest: [f64; 3],
+    highest: [f64; 3],
+    largest: [f64; 3],
+    finite: [f64; 3],
+}
+
+impl Running {
+    const START: Running =
+        Running { lowest: [f64::INFINITY; 3], highest: [f64::NEG_INFINITY; 3], largest: [0.0; 3], finite: [0.0; 3] };
+
+    /// Plain compares (`minsd`, `maxsd`), not `f64::min`'s NaN handling: a NaN is caught by
+    /// `finite` instead.
+    #[inline(always)]
+    fn add(&mut self, p: &[f64; 3], s: Option<[f64; 3]>) {
         for k in 0..3 {
-            finite[w] += 0.0 * p[k];
-            largest[w] = largest[w].max(p[k].abs());
-        }
-        if any_open {
-            let s = basis.fractional(*p);
-            for k in 0..3 {
-                if open[k] {
-                    lowest[w][k] = lowest[w][k].min(s[k]);
-                    highest[w][k] = highest[w][k].max(s[k]);
-                }
+            self.finite[k] += 0.0 * p[k];
+            let m = p[k].abs();
+            self.largest[k] = if m > self.largest[k] { m } else { self.largest[k] };
+            if let Some(s) = s {
+                self.lowest[k] = if s[k] < self.lowest[k] { s[k] } else { self.lowest[k] };
+                self.highest[k] = if s[k] > self.highest[k] { s[k] } else { self.highest[k] };
             }
         }
-    };
-    for four in chunks {
-        for (w, p) in four.iter().enumerate() {
-            add(w, p);
+    }
+
+    fn join(self, o: Running) -> Running {
+        let pick = |a: [f64; 3], b: [f64; 3], f: fn(f64, f64) -> f64| [0, 1, 2].map(|k| f(a[k], b[k]));
+        Running {
+            lowest: pick(self.lowest, o.lowest, f64::min),
+            highest: pick(self.highest, o.highest, f64::max),
+            largest: pick(self.largest, o.largest, f64::max),
+            finite: pick(self.finite, o.finite, |a, b| a + b),
         }
     }
-    for p in rest {
-        add(0, p);
-    }
-    if finite.iter().any(|f| f.is_nan()) {
+}
+
+/// The extent of the points on the open axes of `basis` and their coordinate scale, in one
+/// pass, or the error of the first coordinate that is not finite. Four sets of running values
+/// kept in registers: a single running maximum is a chain of dependent instructions (the
+/// three passes this replaced took a tenth of a sparse search).
+fn extent(points: &[[f64; 3]], basis: &Basis) -> Result<Extent, Error> {
+    let all =
+        if basis.periodic.contains(&false) { running::<true>(points, basis) } else { running::<false>(points, basis) };
+    if all.finite.iter().any(|f| f.is_nan()) {
         first_non_finite(points)?;
     }
     let rows = (0..3).filter(|&k| basis.periodic[k]).flat_map(|k| basis.rows[k]);
-    let scale = rows.fold(largest.iter().fold(0.0f64, |m, &v| m.max(v)), |m, v| m.max(v.abs()));
-    let fold = |a: [[f64; 3]; WAYS], f: fn(f64, f64) -> f64| [0, 1, 2].map(|k| a.iter().map(|w| w[k]).fold(a[0][k], f));
-    Ok(Extent { lowest: fold(lowest, f64::min), highest: fold(highest, f64::max), scale })
+    let scale = rows.fold(all.largest.iter().fold(0.0f64, |m, &v| m.max(v)), |m, v| m.max(v.abs()));
+    // Periodic axes keep infinite bounds: only open ones are measured.
+    let open = |v: [f64; 3], none: f64| [0, 1, 2].map(|k| if basis.periodic[k] { none } else { v[k] });
+    Ok(Extent { lowest: open(all.lowest, f64::INFINITY), highest: open(all.highest, f64::NEG_INFINITY), scale })
+}
+
+/// `extent`'s running values over the points, with the fractional coordinates when `OPEN`
+/// (some axis is open). Four points at a time into four sets.
+fn running<const OPEN: bool>(points: &[[f64; 3]], basis: &Basis) -> Running {
+    let fractional = |p: &[f64; 3]| OPEN.then(|| basis.fractional(*p));
+    let [mut r0, mut r1, mut r2, mut r3] = [Running::START; 4];
+    let chunks = points.chunks_exact(4);
+    for p in chunks.remainder() {
+        r0.add(p, fractional(p));
+    }
+    for four in chunks {
+        r0.add(&four[0], fractional(&four[0]));
+        r1.add(&four[1], fractional(&four[1]));
+        r2.add(&four[2], fractional(&four[2]));
+        r3.add(&four[3], fractional(&four[3]));
+    }
+    r0.join(r1).join(r2.join(r3))
 }
 
 /// The error of the first coordinate that is not finite, if any.
