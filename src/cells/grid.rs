@@ -49,12 +49,28 @@ pub(crate) struct Grid {
     cell: Vec<u32>,
     /// Points per cell of one level (scratch of `sparse_levels`).
     counts: Vec<u32>,
+    /// The half stencil as offsets of the linear cell index: a cell whose stencil stays
+    /// inside the grid (`interior`) finds its neighbours by one addition each, without the
+    /// wrap of every coordinate (half of a sparse gas's search went to that).
+    deltas: Vec<usize>,
+    /// Per axis, the cell coordinates whose stencil crosses no face: reach..dims - reach.
+    interior: [std::ops::Range<u32>; 3],
 }
 
 impl Grid {
     /// `parallel` lets the points' columns be filled on rayon's threads.
     pub fn build(&mut self, binning: &Binning, cells: usize, parallel: bool) {
         self.dims = binning.dims;
+        let dims = self.dims.map(|d| d as isize);
+        self.deltas.clear();
+        self.deltas.extend(binning.half_stencil.iter().map(|d| {
+            let linear = d[0] as isize + dims[0] * (d[1] as isize + dims[1] * d[2] as isize);
+            linear as usize
+        }));
+        self.interior = [0, 1, 2].map(|k| {
+            let reach = binning.reach[k].unsigned_abs();
+            reach..self.dims[k].saturating_sub(reach)
+        });
         resize_exact(&mut self.cell, binning.coords.len(), 0);
         for (c, coord) in self.cell.iter_mut().zip(&binning.coords) {
             *c = linear(self.dims, *coord) as u32;
@@ -97,7 +113,11 @@ impl Grid {
     }
 
     pub fn search_bytes(&self) -> usize {
-        self.cell_bytes() + self.sorted.point_bytes() + vec_bytes(&self.cell) + vec_bytes(&self.counts)
+        self.cell_bytes()
+            + self.sorted.point_bytes()
+            + vec_bytes(&self.cell)
+            + vec_bytes(&self.counts)
+            + vec_bytes(&self.deltas)
     }
 }
 
@@ -115,15 +135,41 @@ impl LeafSet for Grid {
         mut f: impl FnMut(u32, [i32; 3]) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let c = coordinates(self.dims, leaf);
+        let start = &self.sorted.start;
         for &d in &binning.half_stencil {
             if let Some((t, shift)) = binning.offset_leaf(c, d) {
                 let cell = linear(self.dims, t);
-                if self.sorted.start[cell] != self.sorted.start[cell + 1] {
+                if start[cell] != start[cell + 1] {
                     f(cell as u32, shift)?;
                 }
             }
         }
         ControlFlow::Continue(())
+    }
+
+    /// A cell whose stencil stays inside the grid finds its neighbours by one addition each,
+    /// and keeps the occupied ones without a branch (in a gas most are empty, at random).
+    #[inline(always)]
+    fn half_neighbors(&self, binning: &Binning, leaf: usize, cache: &mut CoarseCells, out: &mut Vec<(u32, [i32; 3])>) {
+        let c = coordinates(self.dims, leaf);
+        if !(0..3).all(|k| self.interior[k].contains(&c[k])) {
+            out.clear();
+            let _ = self.for_each_half_neighbor(binning, leaf, cache, |b, shift| {
+                out.push((b, shift));
+                ControlFlow::Continue(())
+            });
+            return;
+        }
+        let start = &self.sorted.start;
+        out.clear();
+        out.resize(self.deltas.len(), (0, [0; 3]));
+        let mut kept = 0;
+        for &delta in &self.deltas {
+            let cell = leaf.wrapping_add(delta);
+            out[kept].0 = cell as u32;
+            kept += (start[cell] != start[cell + 1]) as usize;
+        }
+        out.truncate(kept);
     }
 }
 

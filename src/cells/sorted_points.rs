@@ -309,6 +309,17 @@ pub(crate) trait LeafSet: Sync {
         cache: &mut CoarseCells,
         f: impl FnMut(u32, [i32; 3]) -> ControlFlow<()>,
     ) -> ControlFlow<()>;
+    /// Leaf `leaf`'s half-stencil neighbours into `out`, in the order of
+    /// [`for_each_half_neighbor`](Self::for_each_half_neighbor): the leaf loop gathers
+    /// candidates from them in more than one pass.
+    #[inline(always)]
+    fn half_neighbors(&self, binning: &Binning, leaf: usize, cache: &mut CoarseCells, out: &mut Vec<(u32, [i32; 3])>) {
+        out.clear();
+        let _ = self.for_each_half_neighbor(binning, leaf, cache, |b, shift| {
+            out.push((b, shift));
+            ControlFlow::Continue(())
+        });
+    }
 }
 
 #[cfg(test)]

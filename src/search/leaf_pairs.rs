@@ -297,7 +297,7 @@ fn search_leaves_with<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: Pa
         if ra.is_empty() {
             continue;
         }
-        half_neighbors(set, binning, a, &mut cache, &mut neighbors);
+        set.half_neighbors(binning, a, &mut cache, &mut neighbors);
         if !sorted.bounds.is_empty() {
             cull_neighbors::<REACH>(sorted, basis, a, cutoff, &mut neighbors);
         }
@@ -368,23 +368,6 @@ fn search_leaves_with<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: Pa
     neighborhood.cache = cache;
     neighborhood.rows = Some(rows);
     ControlFlow::Continue(())
-}
-
-/// Leaf `a`'s half-stencil neighbours as (leaf, leaf-level shift), into `out`: the leaf loop
-/// gathers candidates from them in more than one pass.
-#[inline(always)]
-fn half_neighbors<L: LeafSet>(
-    set: &L,
-    binning: &Binning,
-    a: usize,
-    cache: &mut CoarseCells,
-    out: &mut Vec<(u32, [i32; 3])>,
-) {
-    out.clear();
-    let _ = set.for_each_half_neighbor(binning, a, cache, |b, shift| {
-        out.push((b, shift));
-        ControlFlow::Continue(())
-    });
 }
 
 /// Drops the neighbours of leaf `a` whose bounding box lies beyond `cutoff` of `a`'s (with
