@@ -403,3 +403,95 @@ fn few_grid_cells(binning: &Binning) -> Option<usize> {
     let n = binning.wrapped.len() as f64;
     grid_cells(binning).ok().filter(|&cells| cells as f64 <= AUTO_GRID_CELLS_PER_POINT * n)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cutoffs::PairCutoffs;
+
+    /// Points spread at random over `side`^3 from a fixed seed, and a sixth as many again in
+    /// a dense cube of side 2.4 at its centre, which keeps the gas's leaves from merging:
+    /// sparse leaves and full ones in one search.
+    fn spread(n: usize, side: f64, seed: u64) -> Vec<[f64; 3]> {
+        let mut state = seed;
+        let mut random = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut points: Vec<[f64; 3]> = (0..n).map(|_| [0; 3].map(|_| random() * side)).collect();
+        points.extend((0..n / 6).map(|_| [0; 3].map(|_| side / 2.0 + 0.05 + 2.4 * random())));
+        points
+    }
+
+    /// One row of a list: i, j, shift, and the bits of the distance and of the vector.
+    type Row = (u32, u32, [i32; 3], u64, [u64; 3]);
+    /// A system: its name, points, box, options, radii per point.
+    type Case<'a> = (&'a str, Vec<[f64; 3]>, SimulationBox, Options, Option<&'a [f64]>);
+
+    /// Every column of a list, as bits, row for row.
+    fn bits(list: &NeighborList) -> Vec<Row> {
+        (0..list.len())
+            .map(|k| {
+                let [i, j] = list.pairs()[k];
+                let shift = list.shifts().map_or([0; 3], |s| s[k]);
+                (i, j, shift, list.distances().unwrap()[k].to_bits(), list.vectors().unwrap()[k].map(f64::to_bits))
+            })
+            .collect()
+    }
+
+    /// Sparse leaves tested where their points lie (`direct_leaf`) give the list that
+    /// gathering their candidates gives, row for row and bit for bit: a periodic gas, a thin
+    /// one (pairs through periodic faces), an open one with ghosts, a triclinic one periodic on two axes, and radii per point (leaves at
+    /// several levels).
+    #[test]
+    fn sparse_leaves_tested_in_place_give_the_gathered_list() {
+        let radii: Vec<f64> = (0..3500).map(|k| 0.4 + 0.8 * ((k * 37 % 101) as f64 / 101.0)).collect();
+        let cases: [Case; 5] = [
+            ("gas", spread(3000, 200.0, 1), SimulationBox::cubic(200.0), Options::new(2.5), None),
+            // Thin: most pairs cross the z faces.
+            (
+                "thin gas",
+                spread(1500, 200.0, 2).into_iter().map(|p| [p[0], p[1], p[2] / 20.0]).collect(),
+                SimulationBox::new([[200.0, 0.0, 0.0], [0.0, 200.0, 0.0], [0.0, 0.0, 10.0]], [true; 3]),
+                Options::new(2.5),
+                None,
+            ),
+            ("open gas, ghosts", spread(3000, 200.0, 3), SimulationBox::open(), Options::new(2.5).ghosts(1000), None),
+            (
+                "tilted",
+                spread(2000, 150.0, 4),
+                SimulationBox::new([[150.0, 0.0, 0.0], [27.0, 150.0, 0.0], [-13.0, 25.0, 150.0]], [true, false, true]),
+                Options::new(2.0),
+                None,
+            ),
+            ("radii", spread(3000, 200.0, 5), SimulationBox::cubic(200.0), Options::new(2.4), Some(&radii)),
+        ];
+        for (name, points, simbox, options, radii) in cases {
+            for algorithm in [Algorithm::Octree, Algorithm::Grid] {
+                for full in [false, true] {
+                    let options = options
+                        .algorithm(algorithm)
+                        .full(full)
+                        .return_distances(true)
+                        .return_vectors(true)
+                        .n_threads(1);
+                    let rule = radii.map(|r| CutoffRule::new(PairCutoffs::Radii(r), points.len(), false).unwrap());
+                    let mut lists = Vec::new();
+                    for gather in [false, true] {
+                        let mut search = DirectSearch::default();
+                        let mut neighborhood = Neighborhood::default();
+                        neighborhood.gather_every_leaf = gather;
+                        search.neighborhoods.push(neighborhood);
+                        let mut list = NeighborList::default();
+                        search.search_into(&points, &simbox, &options, rule.as_ref(), &mut list).unwrap();
+                        let direct: u64 = search.neighborhoods.iter().map(|n| n.direct_leaves).sum();
+                        assert_eq!(direct == 0, gather, "{name} {algorithm:?}: leaves tested in place");
+                        lists.push(bits(&list));
+                    }
+                    assert!(!lists[0].is_empty(), "{name}: pairs");
+                    assert!(lists[0] == lists[1], "{name} {algorithm:?} full {full}: the lists differ");
+                }
+            }
+        }
+    }
+}

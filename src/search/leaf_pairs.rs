@@ -49,6 +49,10 @@ pub(crate) struct Neighborhood {
     /// `reset_counts`.
     pub tests: u64,
     pub visits: u64,
+    /// Leaves tested without gathering (`direct_leaf`) since the last `reset_counts`.
+    pub direct_leaves: u64,
+    /// Gathers every leaf's candidates, sparse or not: a test compares the two ways.
+    pub gather_every_leaf: bool,
 }
 
 /// Copies `from` into `to` without a call to memcpy, which costs more than the copy for the
@@ -82,6 +86,7 @@ impl Neighborhood {
     pub fn reset_counts(&mut self) {
         self.tests = 0;
         self.visits = 0;
+        self.direct_leaves = 0;
     }
 
     /// Empties the columns and sizes them for `count` candidates and the padding.
@@ -319,6 +324,16 @@ fn search_leaves_with<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: Pa
                 end += 1;
             }
             let batch = &neighbors[next..end];
+            let sparse = count <= BLOCK && ra.len() * count <= DIRECT_TESTS;
+            if first_batch && end == neighbors.len() && sparse && !neighborhood.gather_every_leaf {
+                // A sparse leaf: its few candidates cost more to gather than to test where
+                // they lie.
+                neighborhood.direct_leaves += 1;
+                let a = (ra.clone(), a_owned, ghosts);
+                let tests = &mut neighborhood.tests;
+                direct_leaf::<REACH, GEOMETRY, S>(sorted, basis, a, batch, &owned_end, limit, tests, &mut rows, sink)?;
+                break;
+            }
             neighborhood.begin(count, REACH);
             if first_batch {
                 neighborhood.extend(sorted, ra.clone(), [0; 3], [0.0; 3]);
@@ -367,6 +382,83 @@ fn search_leaves_with<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: Pa
     neighborhood.neighbors = neighbors;
     neighborhood.cache = cache;
     neighborhood.rows = Some(rows);
+    ControlFlow::Continue(())
+}
+
+/// Most distance tests (points times candidates) of a leaf tested without gathering its
+/// candidates (`direct_leaf`): in a sparse gas a leaf of one or two points meets a dozen
+/// runs of one or two, and copying them cost more than the tests.
+const DIRECT_TESTS: usize = 24;
+
+/// The leaf `a` = (its sorted points, the end of its owned ones) tested against its
+/// `neighbors` straight from the sorted columns, in the order of the gathered candidates
+/// ([`search_leaves`]): the same pairs in the same order, each tested with the operations of
+/// [`block_mask`], so the same bits. The leaf and its neighbours hold at most `BLOCK` points.
+/// Counts its distance tests into `tests`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn direct_leaf<const REACH: bool, const GEOMETRY: bool, S: PairSink>(
+    sorted: &SortedPoints,
+    basis: &Basis,
+    (ra, a_owned, ghosts): (Range<usize>, usize, bool),
+    neighbors: &[(u32, [i32; 3])],
+    owned_end: &impl Fn(Range<usize>) -> usize,
+    limit: f64,
+    tests: &mut u64,
+    rows: &mut HitRows,
+    sink: &mut S,
+) -> ControlFlow<()> {
+    for si in ra.clone() {
+        let xi = sorted.point(si);
+        let rho_i = if REACH { sorted.rho[si] } else { 0.0 };
+        let mut n = 0;
+        let mut test = |run: Range<usize>, shift: [i32; 3], v: Option<[f64; 3]>| {
+            *tests += run.len() as u64;
+            for sj in run {
+                let mut r = [sorted.x[sj] - xi[0], sorted.y[sj] - xi[1], sorted.z[sj] - xi[2]];
+                if let Some(v) = v {
+                    r = [r[0] + v[0], r[1] + v[1], r[2] + v[2]];
+                }
+                let d2 = norm2(r);
+                let within =
+                    if REACH { d2 <= (rho_i + sorted.rho[sj]) * (rho_i + sorted.rho[sj]) } else { d2 <= limit };
+                if within {
+                    rows.slot[n] = sj as u32;
+                    rows.j[n] = sorted.order[sj];
+                    rows.shift[n] = input_shift(&sorted.image, si, sj, shift);
+                    if GEOMETRY {
+                        (rows.vector[n], rows.d2[n]) = (r, d2);
+                    }
+                    n += 1;
+                }
+            }
+        };
+        // An owned point meets the leaf's later points, the neighbours' owned points
+        // (unshifted, then through periodic faces) and their ghosts; a ghost only the
+        // neighbours' owned points.
+        let owned = si < a_owned;
+        if owned {
+            test(si + 1..ra.end, [0; 3], None);
+        }
+        for &(b, shift) in neighbors.iter().filter(|(_, s)| *s == [0; 3]) {
+            let rb = sorted.range(b as usize);
+            test(rb.start..owned_end(rb), shift, None);
+        }
+        for &(b, shift) in neighbors.iter().filter(|(_, s)| *s != [0; 3]) {
+            let rb = sorted.range(b as usize);
+            test(rb.start..owned_end(rb), shift, Some(basis.shift_vector(shift)));
+        }
+        if ghosts && owned {
+            for &(b, shift) in neighbors {
+                let rb = sorted.range(b as usize);
+                test(owned_end(rb.clone())..rb.end, shift, None);
+            }
+        }
+        if n > 0 {
+            rows.len = n;
+            sink.sorted_rows(si as u32, sorted.order[si], rows)?;
+        }
+    }
     ControlFlow::Continue(())
 }
 
