@@ -2,7 +2,7 @@
 //! bounding box, empty or not. Its memory follows the volume, which is what the octree avoids.
 
 use crate::cells::levels::CoarseCells;
-use crate::cells::morton::{cheapest_level, keys_hold};
+use crate::cells::morton::{cheapest_level, keys_hold, MAX_COARSENING};
 use crate::cells::octree::cube_depth;
 use crate::cells::sorted_points::{LeafSet, SortedPoints};
 use crate::error::Error;
@@ -40,6 +40,9 @@ fn coordinates(dims: [u32; 3], cell: usize) -> [u32; 3] {
     [(cell % nx) as u32, ((cell / nx) % ny) as u32, (cell / (nx * ny)) as u32]
 }
 
+/// The levels `sparse_levels` counts: unmerged, and each merge it may choose.
+const LEVELS: usize = MAX_COARSENING + 1;
+
 /// The grid with points sorted by cell (counting sort), for the leaf-pair traversal.
 #[derive(Debug, Default)]
 pub(crate) struct Grid {
@@ -47,8 +50,8 @@ pub(crate) struct Grid {
     dims: [u32; 3],
     /// Cell of each point (scratch for the sort).
     cell: Vec<u32>,
-    /// Points per cell of one level (scratch of `sparse_levels`).
-    counts: Vec<u32>,
+    /// Points per cell of each level a merge may take (scratch of `sparse_levels`).
+    counts: [Vec<u32>; LEVELS],
     /// The half stencil as offsets of the linear cell index: a cell whose stencil stays
     /// inside the grid (`interior`) finds its neighbours by one addition each, without the
     /// wrap of every coordinate (half of a sparse gas's search went to that).
@@ -81,7 +84,9 @@ impl Grid {
     /// The merge level the octree's Morton sort would find ([`MortonSort::sparse_levels`]),
     /// from counts of the points per cell of `binning` and of the cells 2 and 4 times wider
     /// (whose corners sit at multiples of 2 and 4, as the octree's merged leaves do): a grid
-    /// needs no Morton order, and each level costs a pass over the points, not a sort.
+    /// needs no Morton order. The levels are counted in one pass over the points, so that
+    /// their increments interleave: at the coarse levels consecutive points share a cell, and
+    /// each level's increments alone wait on one another through memory.
     ///
     /// [`MortonSort::sparse_levels`]: crate::cells::morton::MortonSort::sparse_levels
     pub fn sparse_levels(&mut self, binning: &Binning) -> usize {
@@ -89,22 +94,23 @@ impl Grid {
         if binning.coords.is_empty() || !keys_hold(depth) {
             return 0;
         }
-        let counts = &mut self.counts;
-        cheapest_level(depth, |j| {
-            let dims = binning.dims.map(|d| d.div_ceil(1 << j));
+        let dims: [[u32; 3]; LEVELS] = std::array::from_fn(|j| binning.dims.map(|d| d.div_ceil(1 << j)));
+        for (counts, dims) in self.counts.iter_mut().zip(&dims) {
             resize_exact(counts, dims.iter().map(|&d| d as usize).product(), 0);
             counts.fill(0);
-            // Occupied cells and the sum of squared counts, kept as the counts grow:
-            // (n + 1)^2 - n^2 = 2 n + 1.
-            let (mut leaves, mut squares) = (0u64, 0u64);
-            for c in &binning.coords {
-                let n = &mut counts[linear(dims, c.map(|v| v >> j))];
-                leaves += (*n == 0) as u64;
-                squares += 2 * *n as u64 + 1;
+        }
+        // Occupied cells and the sum of squared counts of each level, kept as the counts
+        // grow: (n + 1)^2 - n^2 = 2 n + 1.
+        let (mut leaves, mut squares) = ([0u64; LEVELS], [0u64; LEVELS]);
+        for c in &binning.coords {
+            for j in 0..LEVELS {
+                let n = &mut self.counts[j][linear(dims[j], c.map(|v| v >> j))];
+                leaves[j] += (*n == 0) as u64;
+                squares[j] += 2 * *n as u64 + 1;
                 *n += 1;
             }
-            (leaves, squares)
-        })
+        }
+        cheapest_level(depth, |j| (leaves[j], squares[j]))
     }
 
     /// The cell heads: the part that follows space.
@@ -116,7 +122,7 @@ impl Grid {
         self.cell_bytes()
             + self.sorted.point_bytes()
             + vec_bytes(&self.cell)
-            + vec_bytes(&self.counts)
+            + self.counts.iter().map(vec_bytes).sum::<usize>()
             + vec_bytes(&self.deltas)
     }
 }

@@ -73,7 +73,7 @@ pub(crate) fn morton_coord(key: u64) -> [u32; 3] {
 const DIGIT: u32 = 11;
 
 /// Most levels by which `sparse_levels` merges leaves (leaves of 4 cutoffs).
-const MAX_COARSENING: usize = 2;
+pub(crate) const MAX_COARSENING: usize = 2;
 /// The cost of an occupied leaf, in candidate tests: fitted to forced merges (one thread,
 /// 2026-12-16) of a 10,000 gas (best at 2 levels), the open floor of scripts/benchmarks.py
 /// (1 level: 0.47x the unmerged time) and dense liquids (none: 1 level costs 4x at 1,000).
