@@ -56,8 +56,15 @@ pub(crate) struct Grid {
     /// inside the grid (`interior`) finds its neighbours by one addition each, without the
     /// wrap of every coordinate (half of a sparse gas's search went to that).
     deltas: Vec<usize>,
-    /// Per axis, the cell coordinates whose stencil crosses no face: reach..dims - reach.
+    /// Per axis, the cells that find their neighbours by `deltas`: those whose stencil
+    /// crosses no face (reach..dims - reach), and on an open axis of adjacent cells every
+    /// cell, the entries that leave the grid dropped (`leaving`).
     interior: [std::ops::Range<u32>; 3],
+    /// Per axis, the half-stencil entries (a bit each) that step down and up out of the
+    /// grid from its first and last cell: on an open axis such a cell drops them and keeps
+    /// the addition path. On an open floor or slab a third of the cells lie on a face, and the
+    /// wrapping path cost them 4% of the search.
+    leaving: [[u32; 2]; 3],
 }
 
 impl Grid {
@@ -70,10 +77,32 @@ impl Grid {
             let linear = d[0] as isize + dims[0] * (d[1] as isize + dims[1] * d[2] as isize);
             linear as usize
         }));
+        // Faces are told apart by the first and last cell only where the stencil reaches one
+        // cell (13 entries); periodic faces wrap, on the general path.
+        let adjacent = binning.reach == [1; 3];
+        let periodic = binning.basis().periodic;
         self.interior = [0, 1, 2].map(|k| {
             let reach = binning.reach[k].unsigned_abs();
-            reach..self.dims[k].saturating_sub(reach)
+            if adjacent && !periodic[k] {
+                0..self.dims[k]
+            } else {
+                reach..self.dims[k].saturating_sub(reach)
+            }
         });
+        if adjacent {
+            self.leaving = [0, 1, 2].map(|k| {
+                if periodic[k] {
+                    return [0; 2];
+                }
+                let mask = |leaves: fn(i32) -> bool| {
+                    let entries = binning.half_stencil.iter().enumerate();
+                    entries.filter(|(_, d)| leaves(d[k])).fold(0, |mask, (e, _)| mask | 1 << e)
+                };
+                [mask(|d| d < 0), mask(|d| d > 0)]
+            });
+        } else {
+            self.leaving = [[0; 2]; 3];
+        }
         resize_exact(&mut self.cell, binning.coords.len(), 0);
         for (c, coord) in self.cell.iter_mut().zip(&binning.coords) {
             *c = linear(self.dims, *coord) as u32;
@@ -153,8 +182,9 @@ impl LeafSet for Grid {
         ControlFlow::Continue(())
     }
 
-    /// A cell whose stencil stays inside the grid finds its neighbours by one addition each,
-    /// and keeps the occupied ones without a branch (in a gas most are empty, at random).
+    /// A cell whose stencil stays inside the grid, or leaves it only through open faces,
+    /// finds its neighbours by one addition each, and keeps the occupied ones without a branch
+    /// (in a gas most are empty, at random).
     #[inline(always)]
     fn half_neighbors(&self, binning: &Binning, leaf: usize, cache: &mut CoarseCells, out: &mut Vec<(u32, [i32; 3])>) {
         let c = coordinates(self.dims, leaf);
@@ -170,10 +200,26 @@ impl LeafSet for Grid {
         out.clear();
         out.resize(self.deltas.len(), (0, [0; 3]));
         let mut kept = 0;
-        for &delta in &self.deltas {
-            let cell = leaf.wrapping_add(delta);
-            out[kept].0 = cell as u32;
-            kept += (start[cell] != start[cell + 1]) as usize;
+        let mut inside = u32::MAX;
+        for k in 0..3 {
+            let [down, up] = self.leaving[k];
+            inside &= !(down & 0u32.wrapping_sub(u32::from(c[k] == 0)));
+            inside &= !(up & 0u32.wrapping_sub(u32::from(c[k] + 1 == self.dims[k])));
+        }
+        if inside == u32::MAX {
+            for &delta in &self.deltas {
+                let cell = leaf.wrapping_add(delta);
+                out[kept].0 = cell as u32;
+                kept += (start[cell] != start[cell + 1]) as usize;
+            }
+        } else {
+            // An entry out of the grid reads the cell's own (occupied) bounds and is dropped.
+            for (e, &delta) in self.deltas.iter().enumerate() {
+                let within = inside >> e & 1 != 0;
+                let cell = if within { leaf.wrapping_add(delta) } else { leaf };
+                out[kept].0 = cell as u32;
+                kept += usize::from(within) & usize::from(start[cell] != start[cell + 1]);
+            }
         }
         out.truncate(kept);
     }
