@@ -4,7 +4,7 @@
 use crate::cells::levels::CoarseCells;
 use crate::cells::morton::{cheapest_level, keys_hold, MAX_COARSENING};
 use crate::cells::octree::cube_depth;
-use crate::cells::sorted_points::{LeafSet, SortedPoints};
+use crate::cells::sorted_points::{collect_half_neighbors, LeafSet, SortedPoints};
 use crate::error::Error;
 use crate::geometry::binning::Binning;
 use crate::memory::{resize_exact, vec_bytes};
@@ -89,20 +89,16 @@ impl Grid {
                 reach..self.dims[k].saturating_sub(reach)
             }
         });
-        if adjacent {
-            self.leaving = [0, 1, 2].map(|k| {
-                if periodic[k] {
-                    return [0; 2];
-                }
-                let mask = |leaves: fn(i32) -> bool| {
-                    let entries = binning.half_stencil.iter().enumerate();
-                    entries.filter(|(_, d)| leaves(d[k])).fold(0, |mask, (e, _)| mask | 1 << e)
-                };
-                [mask(|d| d < 0), mask(|d| d > 0)]
-            });
-        } else {
-            self.leaving = [[0; 2]; 3];
-        }
+        self.leaving = [0, 1, 2].map(|k| {
+            if !adjacent || periodic[k] {
+                return [0; 2];
+            }
+            let mask = |leaves: fn(i32) -> bool| {
+                let entries = binning.half_stencil.iter().enumerate();
+                entries.filter(|(_, d)| leaves(d[k])).fold(0, |mask, (e, _)| mask | 1 << e)
+            };
+            [mask(|d| d < 0), mask(|d| d > 0)]
+        });
         resize_exact(&mut self.cell, binning.coords.len(), 0);
         for (c, coord) in self.cell.iter_mut().zip(&binning.coords) {
             *c = linear(self.dims, *coord) as u32;
@@ -189,12 +185,7 @@ impl LeafSet for Grid {
     fn half_neighbors(&self, binning: &Binning, leaf: usize, cache: &mut CoarseCells, out: &mut Vec<(u32, [i32; 3])>) {
         let c = coordinates(self.dims, leaf);
         if !(0..3).all(|k| self.interior[k].contains(&c[k])) {
-            out.clear();
-            let _ = self.for_each_half_neighbor(binning, leaf, cache, |b, shift| {
-                out.push((b, shift));
-                ControlFlow::Continue(())
-            });
-            return;
+            return collect_half_neighbors(self, binning, leaf, cache, out);
         }
         let start = &self.sorted.start;
         out.clear();

@@ -314,12 +314,25 @@ pub(crate) trait LeafSet: Sync {
     /// candidates from them in more than one pass.
     #[inline(always)]
     fn half_neighbors(&self, binning: &Binning, leaf: usize, cache: &mut CoarseCells, out: &mut Vec<(u32, [i32; 3])>) {
-        out.clear();
-        let _ = self.for_each_half_neighbor(binning, leaf, cache, |b, shift| {
-            out.push((b, shift));
-            ControlFlow::Continue(())
-        });
+        collect_half_neighbors(self, binning, leaf, cache, out);
     }
+}
+
+/// [`LeafSet::half_neighbors`] from [`LeafSet::for_each_half_neighbor`]: the default, and the
+/// path of the leaves that a leaf set's own form does not serve.
+#[inline(always)]
+pub(crate) fn collect_half_neighbors<L: LeafSet + ?Sized>(
+    set: &L,
+    binning: &Binning,
+    leaf: usize,
+    cache: &mut CoarseCells,
+    out: &mut Vec<(u32, [i32; 3])>,
+) {
+    out.clear();
+    let _ = set.for_each_half_neighbor(binning, leaf, cache, |b, shift| {
+        out.push((b, shift));
+        ControlFlow::Continue(())
+    });
 }
 
 #[cfg(test)]
