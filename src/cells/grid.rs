@@ -1,6 +1,7 @@
 //! The dense uniform grid, the paper's baseline: one cell per leaf position over the whole
 //! bounding box, empty or not. Its memory follows the volume, which is what the octree avoids.
 
+use crate::cells::faces::StencilFaces;
 use crate::cells::levels::CoarseCells;
 use crate::cells::morton::{cheapest_level, keys_hold, MAX_COARSENING};
 use crate::cells::octree::cube_depth;
@@ -53,18 +54,11 @@ pub(crate) struct Grid {
     /// Points per cell of each level a merge may take (scratch of `sparse_levels`).
     counts: [Vec<u32>; LEVELS],
     /// The half stencil as offsets of the linear cell index: a cell whose stencil stays
-    /// inside the grid (`interior`) finds its neighbours by one addition each, without the
+    /// inside the grid (`faces`) finds its neighbours by one addition each, without the
     /// wrap of every coordinate (half of a sparse gas's search went to that).
     deltas: Vec<usize>,
-    /// Per axis, the cells that find their neighbours by `deltas`: those whose stencil
-    /// crosses no face (reach..dims - reach), and on an open axis of adjacent cells every
-    /// cell, the entries that leave the grid dropped (`leaving`).
-    interior: [std::ops::Range<u32>; 3],
-    /// Per axis, the half-stencil entries (a bit each) that step down and up out of the
-    /// grid from its first and last cell: on an open axis such a cell drops them and keeps
-    /// the addition path. On an open floor or slab a third of the cells lie on a face, and the
-    /// wrapping path cost them 4% of the search.
-    leaving: [[u32; 2]; 3],
+    /// The cells that find their neighbours by `deltas`, and the entries each of them keeps.
+    faces: StencilFaces,
 }
 
 impl Grid {
@@ -77,28 +71,7 @@ impl Grid {
             let linear = d[0] as isize + dims[0] * (d[1] as isize + dims[1] * d[2] as isize);
             linear as usize
         }));
-        // Faces are told apart by the first and last cell only where the stencil reaches one
-        // cell (13 entries); periodic faces wrap, on the general path.
-        let adjacent = binning.reach == [1; 3];
-        let periodic = binning.basis().periodic;
-        self.interior = [0, 1, 2].map(|k| {
-            let reach = binning.reach[k].unsigned_abs();
-            if adjacent && !periodic[k] {
-                0..self.dims[k]
-            } else {
-                reach..self.dims[k].saturating_sub(reach)
-            }
-        });
-        self.leaving = [0, 1, 2].map(|k| {
-            if !adjacent || periodic[k] {
-                return [0; 2];
-            }
-            let mask = |leaves: fn(i32) -> bool| {
-                let entries = binning.half_stencil.iter().enumerate();
-                entries.filter(|(_, d)| leaves(d[k])).fold(0, |mask, (e, _)| mask | 1 << e)
-            };
-            [mask(|d| d < 0), mask(|d| d > 0)]
-        });
+        self.faces = StencilFaces::new(binning);
         resize_exact(&mut self.cell, binning.coords.len(), 0);
         for (c, coord) in self.cell.iter_mut().zip(&binning.coords) {
             *c = linear(self.dims, *coord) as u32;
@@ -184,19 +157,13 @@ impl LeafSet for Grid {
     #[inline(always)]
     fn half_neighbors(&self, binning: &Binning, leaf: usize, cache: &mut CoarseCells, out: &mut Vec<(u32, [i32; 3])>) {
         let c = coordinates(self.dims, leaf);
-        if !(0..3).all(|k| self.interior[k].contains(&c[k])) {
+        let Some(inside) = self.faces.inside(c) else {
             return collect_half_neighbors(self, binning, leaf, cache, out);
-        }
+        };
         let start = &self.sorted.start;
         out.clear();
         out.resize(self.deltas.len(), (0, [0; 3]));
         let mut kept = 0;
-        let mut inside = u32::MAX;
-        for k in 0..3 {
-            let [down, up] = self.leaving[k];
-            inside &= !(down & 0u32.wrapping_sub(u32::from(c[k] == 0)));
-            inside &= !(up & 0u32.wrapping_sub(u32::from(c[k] + 1 == self.dims[k])));
-        }
         if inside == u32::MAX {
             for &delta in &self.deltas {
                 let cell = leaf.wrapping_add(delta);

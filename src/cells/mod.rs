@@ -4,6 +4,7 @@
 
 pub(crate) mod adjacency;
 pub(crate) mod chains;
+pub(crate) mod faces;
 pub(crate) mod grid;
 pub(crate) mod levels;
 pub(crate) mod morton;

@@ -235,21 +235,29 @@ impl SortedPoints {
         stencil: &[[i32; 3]],
         mut f: impl FnMut([i32; 3]) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        let Some(gaps) = self.face_gaps(leaf, reach) else {
+        let Some(mut near) = self.near_directions(leaf, reach, stencil) else {
             return stencil.iter().try_for_each(|&d| f(d));
         };
-        // Margins are kept only where the stencil is the 13 adjacent cells.
-        debug_assert!(stencil.len() <= 32);
-        let mut near = 0u32;
-        for (k, &d) in stencil.iter().enumerate() {
-            near |= (!gaps.beyond(d) as u32) << k;
-        }
         while near != 0 {
             let k = near.trailing_zeros() as usize;
             near &= near - 1;
             f(stencil[k])?;
         }
         ControlFlow::Continue(())
+    }
+
+    /// The entries of `stencil` (a bit each, entry e at bit e) whose same-size cell may hold a
+    /// point within `reach` of a point of `leaf`, or None where the leaves keep no margins.
+    #[inline(always)]
+    pub fn near_directions(&self, leaf: usize, reach: f64, stencil: &[[i32; 3]]) -> Option<u32> {
+        let gaps = self.face_gaps(leaf, reach)?;
+        // Margins are kept only where the stencil is the 13 adjacent cells.
+        debug_assert!(stencil.len() <= 32);
+        let mut near = 0u32;
+        for (k, &d) in stencil.iter().enumerate() {
+            near |= (!gaps.beyond(d) as u32) << k;
+        }
+        Some(near)
     }
 
     /// The test of the adjacent same-size cells of `leaf` against `reach`
