@@ -6,9 +6,10 @@
 //! stores there (the head of a point chain, or a leaf number). `EMPTY` marks an absent child.
 
 use crate::cells::adjacency::{adjacent_leaf, direction_block, MAX_DEPTH, POS, UPPER};
+use crate::cells::faces::StencilFaces;
 use crate::cells::levels::CoarseCells;
 use crate::cells::morton::{morton_coord, MortonSort};
-use crate::cells::sorted_points::{LeafSet, SortedPoints};
+use crate::cells::sorted_points::{collect_half_neighbors, LeafSet, SortedPoints};
 use crate::cells::EMPTY;
 use crate::geometry::binning::Binning;
 use crate::memory::{resize_exact, vec_bytes};
@@ -304,6 +305,19 @@ impl ParentNodes {
         }
     }
 
+    /// Moves to the leaf at `coord`: a sibling of the last leaf takes the same path but for
+    /// the last step; a leaf under a new parent is found from the root.
+    #[inline(always)]
+    fn visit(&mut self, tree: &Octree, coord: [u32; 3]) {
+        let parent = coord.map(|c| c >> 1);
+        if self.parent == parent {
+            self.path.index[0] = child_position(coord, 0);
+        } else {
+            self.enter(tree, tree.find(coord).expect("every numbered leaf is in the tree"));
+            self.parent = parent;
+        }
+    }
+
     /// Algorithm 2's step from level d + 1 (whose 27 nodes are known) to the neighbour of the
     /// path's node at level d in the direction of table `block`: child `POS` of the parent, or
     /// of the parent's neighbour in direction `UPPER`.
@@ -349,6 +363,8 @@ pub(crate) struct OctreeLeaves {
     leaf: Vec<u32>,
     /// First-seen leaf number to Morton leaf number (scratch, for the deepest cubes only).
     renumber: Vec<u32>,
+    /// The leaves that read their neighbours by `HALF_STEPS`, and the entries each keeps.
+    faces: StencilFaces,
 }
 
 impl OctreeLeaves {
@@ -361,6 +377,7 @@ impl OctreeLeaves {
         // memory, and meet the leaves in the order the search visits them.
         self.tree.reset(binning.dims);
         debug_assert_eq!(morton.depth, self.tree.depth);
+        self.faces = StencilFaces::new(binning);
         self.leaf_coord.clear();
         if morton.whole_keys() {
             // Whole keys: a run of equal keys is one leaf, the runs already in Morton order.
@@ -459,14 +476,7 @@ impl LeafSet for OctreeLeaves {
     ) -> ControlFlow<()> {
         let coord = self.leaf_coord[leaf];
         let nodes = &mut cache.parent;
-        let parent = coord.map(|c| c >> 1);
-        if nodes.parent == parent {
-            // A sibling of the last leaf: the same path but for the last step.
-            nodes.path.index[0] = child_position(coord, 0);
-        } else {
-            nodes.enter(&self.tree, self.tree.find(coord).expect("every numbered leaf is in the tree"));
-            nodes.parent = parent;
-        }
+        nodes.visit(&self.tree, coord);
         let cutoff = binning.squared_limit().sqrt();
         self.sorted.for_each_near_direction(leaf, cutoff, &binning.half_stencil, |d| {
             if within_cube_step(binning, coord, d).is_some() {
@@ -487,7 +497,78 @@ impl LeafSet for OctreeLeaves {
             ControlFlow::Continue(())
         })
     }
+
+    /// A leaf whose half stencil stays inside the leaves, or leaves them only through open
+    /// faces, reads each neighbour at a fixed place among the 27 nodes around its parent
+    /// (`HALF_STEPS`), and keeps the occupied ones without a branch, as the grid's addition
+    /// path does.
+    #[inline(always)]
+    fn half_neighbors(&self, binning: &Binning, leaf: usize, cache: &mut CoarseCells, out: &mut Vec<(u32, [i32; 3])>) {
+        let coord = self.leaf_coord[leaf];
+        let inside = match self.faces.inside(coord) {
+            Some(inside) if binning.reach == [1; 3] => inside,
+            _ => return collect_half_neighbors(self, binning, leaf, cache, out),
+        };
+        debug_assert_eq!(binning.half_stencil, HALF_STENCIL);
+        let cutoff = binning.squared_limit().sqrt();
+        let keep = inside & self.sorted.near_directions(leaf, cutoff, &HALF_STENCIL).unwrap_or(u32::MAX);
+        let nodes = &mut cache.parent;
+        nodes.visit(&self.tree, coord);
+        // An absent node reads the leaf's own node instead, and the entry is dropped.
+        let own = nodes.path.stack[0];
+        out.clear();
+        out.resize(HALF_STENCIL.len(), (0, [0; 3]));
+        let mut kept = 0;
+        for (e, &[around, position]) in HALF_STEPS[child_position(coord, 0) as usize].iter().enumerate() {
+            let node = nodes.around[0][around as usize];
+            let present = node != EMPTY;
+            let entry = self.tree.nodes[if present { node } else { own } as usize][position as usize];
+            out[kept].0 = entry;
+            kept += usize::from(keep >> e & 1 != 0 && present && entry != EMPTY);
+        }
+        out.truncate(kept);
+    }
 }
+
+/// The half stencil of adjacent leaves, in the order `Binning::prepare` builds it at a reach
+/// of one leaf: the offsets above (0, 0, 0) in lexicographic order.
+const HALF_STENCIL: [[i32; 3]; 13] = {
+    let mut stencil = [[0; 3]; 13];
+    let (mut e, mut k) = (0, 14);
+    while k < 27 {
+        stencil[e] = [k / 9 - 1, k / 3 % 3 - 1, k % 3 - 1];
+        e += 1;
+        k += 1;
+    }
+    stencil
+};
+
+/// Algorithm 2's steps to the 13 leaves of `HALF_STENCIL`, seen from the parent, for a leaf at
+/// each child position p: `HALF_STEPS[p][e]` is the parent's neighbour (its index among the 27
+/// of `ParentNodes::around`) that holds the leaf of entry e, and that leaf's child position in
+/// it. The climb of Algorithm 2 is one level at most here, taken once per parent.
+const HALF_STEPS: [[[u8; 2]; 13]; 8] = {
+    let mut steps = [[[0; 2]; 13]; 8];
+    let mut p = 0;
+    while p < 8 {
+        let mut e = 0;
+        while e < 13 {
+            let (mut around, mut position, mut k) = (0, 0, 0);
+            while k < 3 {
+                // The child's coordinate in its parent's frame, one step on: -1 to 2.
+                let t = (p >> k & 1) as i32 + HALF_STENCIL[e][k];
+                let up = t.div_euclid(2);
+                around = around * 3 + (up + 1) as u8;
+                position |= ((t & 1) as u8) << k;
+                k += 1;
+            }
+            steps[p][e] = [around, position];
+            e += 1;
+        }
+        p += 1;
+    }
+    steps
+};
 
 /// `d` when Algorithm 2 can follow it: a step of at most one leaf per axis that stays inside
 /// the leaves of the binning without wrapping. Otherwise the target is looked up from the root.
