@@ -1,7 +1,7 @@
 //! The dense uniform grid, the paper's baseline: one cell per leaf position over the whole
 //! bounding box, empty or not. Its memory follows the volume, which is what the octree avoids.
 
-use crate::cells::faces::StencilFaces;
+use crate::cells::faces::{for_each_bit, Entries, StencilFaces};
 use crate::cells::levels::CoarseCells;
 use crate::cells::morton::{cheapest_level, keys_hold, MAX_COARSENING};
 use crate::cells::octree::cube_depth;
@@ -151,13 +151,13 @@ impl LeafSet for Grid {
         ControlFlow::Continue(())
     }
 
-    /// A cell whose stencil stays inside the grid, or leaves it only through open faces,
-    /// finds its neighbours by one addition each, and keeps the occupied ones without a branch
-    /// (in a gas most are empty, at random).
+    /// A cell finds the neighbours inside the grid by one addition each, and keeps the
+    /// occupied ones without a branch (in a gas most are empty, at random); the entries that
+    /// cross a periodic face wrap.
     #[inline(always)]
     fn half_neighbors(&self, binning: &Binning, leaf: usize, cache: &mut CoarseCells, out: &mut Vec<(u32, [i32; 3])>) {
         let c = coordinates(self.dims, leaf);
-        let Some(inside) = self.faces.inside(c) else {
+        let Some(Entries { inside, wrapped }) = self.faces.entries(c) else {
             return collect_half_neighbors(self, binning, leaf, cache, out);
         };
         let start = &self.sorted.start;
@@ -180,6 +180,15 @@ impl LeafSet for Grid {
             }
         }
         out.truncate(kept);
+        // The shifted entries after the unshifted ones, each part in stencil order: the order
+        // the search gathers them in anyway.
+        for_each_bit(wrapped, |e| {
+            let (t, shift) = binning.offset_leaf(c, binning.half_stencil[e]).expect("a periodic face wraps");
+            let cell = linear(self.dims, t);
+            if start[cell] != start[cell + 1] {
+                out.push((cell as u32, shift));
+            }
+        });
     }
 }
 

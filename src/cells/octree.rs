@@ -6,7 +6,7 @@
 //! stores there (the head of a point chain, or a leaf number). `EMPTY` marks an absent child.
 
 use crate::cells::adjacency::{adjacent_leaf, direction_block, MAX_DEPTH, POS, UPPER};
-use crate::cells::faces::StencilFaces;
+use crate::cells::faces::{for_each_bit, Entries, StencilFaces};
 use crate::cells::levels::CoarseCells;
 use crate::cells::morton::{morton_coord, MortonSort};
 use crate::cells::sorted_points::{collect_half_neighbors, LeafSet, SortedPoints};
@@ -498,20 +498,19 @@ impl LeafSet for OctreeLeaves {
         })
     }
 
-    /// A leaf whose half stencil stays inside the leaves, or leaves them only through open
-    /// faces, reads each neighbour at a fixed place among the 27 nodes around its parent
-    /// (`HALF_STEPS`), and keeps the occupied ones without a branch, as the grid's addition
-    /// path does.
+    /// A leaf reads each neighbour inside the leaves at a fixed place among the 27 nodes around
+    /// its parent (`HALF_STEPS`), and keeps the occupied ones without a branch, as the grid's
+    /// addition path does; the entries that cross a periodic face are looked up from the root.
     #[inline(always)]
     fn half_neighbors(&self, binning: &Binning, leaf: usize, cache: &mut CoarseCells, out: &mut Vec<(u32, [i32; 3])>) {
         let coord = self.leaf_coord[leaf];
-        let inside = match self.faces.inside(coord) {
-            Some(inside) if binning.reach == [1; 3] => inside,
-            _ => return collect_half_neighbors(self, binning, leaf, cache, out),
+        let Some(Entries { inside, wrapped }) = self.faces.entries(coord).filter(|_| binning.reach == [1; 3]) else {
+            return collect_half_neighbors(self, binning, leaf, cache, out);
         };
         debug_assert_eq!(binning.half_stencil, HALF_STENCIL);
         let cutoff = binning.squared_limit().sqrt();
-        let keep = inside & self.sorted.near_directions(leaf, cutoff, &HALF_STENCIL).unwrap_or(u32::MAX);
+        let near = self.sorted.near_directions(leaf, cutoff, &HALF_STENCIL).unwrap_or(u32::MAX);
+        let keep = inside & near;
         let nodes = &mut cache.parent;
         nodes.visit(&self.tree, coord);
         // An absent node reads the leaf's own node instead, and the entry is dropped.
@@ -527,6 +526,16 @@ impl LeafSet for OctreeLeaves {
             kept += usize::from(keep >> e & 1 != 0 && present && entry != EMPTY);
         }
         out.truncate(kept);
+        // The shifted entries after the unshifted ones, each part in stencil order: the order
+        // the search gathers them in anyway.
+        for_each_bit(wrapped & near, |e| {
+            if let Some((slot, shift)) = self.tree.neighbor_slot(binning, &nodes.path, coord, HALF_STENCIL[e]) {
+                let entry = self.tree.entry(slot);
+                if entry != EMPTY {
+                    out.push((entry, shift));
+                }
+            }
+        });
     }
 }
 
