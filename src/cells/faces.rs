@@ -87,3 +87,98 @@ pub(crate) fn for_each_bit(mut bits: u32, mut f: impl FnMut(usize)) {
         bits &= bits - 1;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cells::grid::{grid_cells, Grid};
+    use crate::cells::levels::CoarseCells;
+    use crate::cells::morton::MortonSort;
+    use crate::cells::octree::OctreeLeaves;
+    use crate::cells::sorted_points::{collect_half_neighbors, LeafSet};
+    use crate::geometry::simulation_box::SimulationBox;
+
+    /// Points spread over a box of `lengths` (boxes of every periodicity, tilted or not), and
+    /// the binning at cutoff 1 (a reach of one leaf).
+    fn binnings() -> Vec<(Binning, String)> {
+        let mut state = 11u64;
+        let mut random = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut out = Vec::new();
+        for periodic in 0..8 {
+            let periodic = [0, 1, 2].map(|k| periodic >> k & 1 == 1);
+            for (lengths, tilt, n) in
+                [([1.5, 2.5, 5.5], 0.0, 40), ([3.5, 1.2, 4.5], 0.3, 30), ([9.5, 8.5, 7.5], 0.0, 150)]
+            {
+                let rows = [[lengths[0], 0.0, 0.0], [tilt, lengths[1], 0.0], [0.0, tilt, lengths[2]]];
+                let points: Vec<[f64; 3]> = (0..n)
+                    .map(|_| {
+                        let f = [random(), random(), random()];
+                        [0, 1, 2].map(|k| (0..3).map(|r| f[r] * rows[r][k]).sum())
+                    })
+                    .collect();
+                let mut binning = Binning::default();
+                binning.prepare(&points, &SimulationBox::new(rows, periodic), 1.0, false, 1, 1, false).unwrap();
+                out.push((binning, format!("periodic {periodic:?}, lengths {lengths:?}, tilt {tilt}")));
+            }
+        }
+        out
+    }
+
+    /// Each entry of each cell is told apart as `Binning::offset_leaf` finds it: inside where
+    /// it gives an unshifted leaf, wrapped where a shifted one, dropped where none.
+    #[test]
+    fn entries_are_what_offset_leaf_finds() {
+        for (binning, case) in binnings() {
+            assert_eq!(binning.reach, [1; 3], "{case}");
+            let faces = StencilFaces::new(&binning);
+            let d = binning.dims;
+            for c in (0..d[0]).flat_map(|x| (0..d[1]).flat_map(move |y| (0..d[2]).map(move |z| [x, y, z]))) {
+                let entries = faces.entries(c).expect("a reach of one leaf tells every cell's entries apart");
+                for (e, &step) in binning.half_stencil.iter().enumerate() {
+                    let bits = (entries.inside >> e & 1, entries.wrapped >> e & 1);
+                    let want = match binning.offset_leaf(c, step) {
+                        None => (0, 0),
+                        Some((_, shift)) if shift == [0; 3] => (1, 0),
+                        Some(_) => (0, 1),
+                    };
+                    assert_eq!(bits, want, "{case}, cell {c:?}, entry {step:?}");
+                }
+            }
+        }
+    }
+
+    /// The octree's and the grid's own `half_neighbors` give the neighbours the general path
+    /// (`for_each_half_neighbor`) gives, in the order the search gathers them: the unshifted
+    /// ones in that path's order, then the shifted ones in its order.
+    #[test]
+    fn fixed_steps_give_the_general_paths_neighbours() {
+        fn compare(set: &impl LeafSet, binning: &Binning, leaves: usize, case: &str) {
+            let (mut fast, mut general) = (Vec::new(), Vec::new());
+            let (mut a, mut b) = (CoarseCells::default(), CoarseCells::default());
+            for leaf in 0..leaves {
+                set.half_neighbors(binning, leaf, &mut a, &mut fast);
+                collect_half_neighbors(set, binning, leaf, &mut b, &mut general);
+                let (unshifted, shifted): (Vec<_>, Vec<_>) = general.iter().partition(|(_, s)| *s == [0; 3]);
+                let want: Vec<_> = unshifted.into_iter().chain(shifted).collect();
+                assert_eq!(fast, want, "{case}, leaf {leaf}");
+            }
+        }
+        let mut compared = 0;
+        for (binning, case) in binnings() {
+            let mut morton = MortonSort::default();
+            morton.sort(&binning.coords, binning.dims, false);
+            let mut octree = OctreeLeaves::default();
+            octree.build(&binning, &morton, false);
+            compare(&octree, &binning, octree.sorted().start.len() - 1, &format!("octree, {case}"));
+            let mut grid = Grid::default();
+            let cells = grid_cells(&binning).unwrap();
+            grid.build(&binning, cells, false);
+            compare(&grid, &binning, cells, &format!("grid, {case}"));
+            compared += 1;
+        }
+        assert_eq!(compared, 24);
+    }
+}
