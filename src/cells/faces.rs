@@ -14,8 +14,8 @@ pub(crate) struct StencilFaces {
     interior: [Range<u32>; 3],
     /// Per axis, the half-stencil entries (a bit each) that step down and up out of the
     /// leaves from the first and last cell. On an open floor or slab a third of the cells lie
-    /// on a face, and the wrapping of all 13 entries cost them 4% of the search; on the gas's
-    /// periodic faces, where half of the merged leaves lie, a fifth of the octree's search.
+    /// on a face, and the wrapping of all 13 entries cost the grid 4% of the search; on the
+    /// 10,000 gas, half of whose merged leaves lie on a periodic face, it cost the octree 5%.
     leaving: [[u32; 2]; 3],
     /// Per axis, all bits where the axis is periodic (its leaving entries wrap), none where it
     /// is open (they are dropped).
