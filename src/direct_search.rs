@@ -408,6 +408,7 @@ fn few_grid_cells(binning: &Binning) -> Option<usize> {
 mod tests {
     use super::*;
     use crate::cutoffs::PairCutoffs;
+    use crate::search::leaf_pairs::LeafTests;
 
     /// Points spread at random over `side`^3 from a fixed seed, and a sixth as many again in
     /// a dense cube of side 2.4 at its centre, which keeps the gas's leaves from merging:
@@ -439,12 +440,14 @@ mod tests {
             .collect()
     }
 
-    /// Sparse leaves tested where their points lie (`direct_leaf`) give the list that
-    /// gathering their candidates gives, row for row and bit for bit: a periodic gas, a thin
-    /// one (pairs through periodic faces), an open one with ghosts, a triclinic one periodic on two axes, and radii per point (leaves at
+    /// Every way of testing a leaf gives the list that gathering its candidates gives, row
+    /// for row and bit for bit: sparse leaves tested where their points lie (`direct_leaf`),
+    /// wide ones against their neighbours' boxes first (`leaf_against_boxes`), and the choice
+    /// of the search. On a periodic gas, a thin one (pairs through periodic faces), an open one
+    /// with ghosts, a triclinic one periodic on two axes, and radii per point (leaves at
     /// several levels).
     #[test]
-    fn sparse_leaves_tested_in_place_give_the_gathered_list() {
+    fn every_way_of_testing_a_leaf_gives_the_gathered_list() {
         let radii: Vec<f64> = (0..3500).map(|k| 0.4 + 0.8 * ((k * 37 % 101) as f64 / 101.0)).collect();
         let cases: [Case; 5] = [
             ("gas", spread(3000, 200.0, 1), SimulationBox::cubic(200.0), Options::new(2.5), None),
@@ -459,9 +462,10 @@ mod tests {
             ("open gas, ghosts", spread(3000, 200.0, 3), SimulationBox::open(), Options::new(2.5).ghosts(1000), None),
             (
                 "tilted",
-                spread(2000, 150.0, 4),
+                // Without the dense cube, whose leaf would keep these from merging.
+                spread(2000, 150.0, 4)[..2000].to_vec(),
                 SimulationBox::new([[150.0, 0.0, 0.0], [27.0, 150.0, 0.0], [-13.0, 25.0, 150.0]], [true, false, true]),
-                Options::new(2.0),
+                Options::new(2.5),
                 None,
             ),
             ("radii", spread(3000, 200.0, 5), SimulationBox::cubic(200.0), Options::new(2.4), Some(&radii)),
@@ -477,19 +481,35 @@ mod tests {
                         .n_threads(1);
                     let rule = radii.map(|r| CutoffRule::new(PairCutoffs::Radii(r), points.len(), false).unwrap());
                     let mut lists = Vec::new();
-                    for gather in [false, true] {
+                    let ways = [Some(LeafTests::Gathered), Some(LeafTests::InPlace), Some(LeafTests::Boxes), None];
+                    for forced in ways {
                         let mut search = DirectSearch::default();
                         let mut neighborhood = Neighborhood::default();
-                        neighborhood.gather_every_leaf = gather;
+                        neighborhood.forced = forced;
                         search.neighborhoods.push(neighborhood);
                         let mut list = NeighborList::default();
                         search.search_into(&points, &simbox, &options, rule.as_ref(), &mut list).unwrap();
-                        let direct: u64 = search.neighborhoods.iter().map(|n| n.direct_leaves).sum();
-                        assert_eq!(direct == 0, gather, "{name} {algorithm:?}: leaves tested in place");
+                        let count = |f: fn(&Neighborhood) -> u64| search.neighborhoods.iter().map(f).sum::<u64>();
+                        let (direct, boxes) = (count(|n| n.direct_leaves), count(|n| n.box_leaves));
+                        let name = format!("{name} {algorithm:?} full {full} {forced:?}");
+                        match forced {
+                            Some(LeafTests::Gathered) => assert_eq!(direct + boxes, 0, "{name}: leaves not gathered"),
+                            Some(LeafTests::InPlace) => assert!(direct > 0 && boxes == 0, "{name}: {direct} {boxes}"),
+                            // Only the octree's merged leaves are wide, and radii keep the leaves
+                            // at several levels.
+                            Some(LeafTests::Boxes) => assert_eq!(
+                                boxes > 0,
+                                algorithm == Algorithm::Octree && radii.is_none(),
+                                "{name}: {boxes} leaves against boxes"
+                            ),
+                            None => {}
+                        }
                         lists.push(bits(&list));
                     }
                     assert!(!lists[0].is_empty(), "{name}: pairs");
-                    assert!(lists[0] == lists[1], "{name} {algorithm:?} full {full}: the lists differ");
+                    for (list, forced) in lists.iter().zip(ways) {
+                        assert!(*list == lists[0], "{name} {algorithm:?} full {full} {forced:?}: the lists differ");
+                    }
                 }
             }
         }

@@ -4,6 +4,11 @@
 use crate::cells::levels::CoarseCells;
 use crate::geometry::binning::Binning;
 use crate::memory::{resize_exact, vec_bytes};
+use crate::search::lanes::LANES;
+
+/// Entries past the last point of each coordinate column: two groups of lanes, the most a run
+/// is tested in at once (`point_against_slots`).
+pub(crate) const PADDING: usize = 2 * LANES;
 use rayon::prelude::*;
 use std::ops::{ControlFlow, Range};
 
@@ -13,6 +18,9 @@ pub(crate) struct SortedPoints {
     pub start: Vec<u32>,
     /// Original index of each sorted slot.
     pub order: Vec<u32>,
+    /// The coordinate columns, with `PADDING` entries of NaN (never within a cutoff) past the
+    /// last point: a short run of a leaf can be tested in a fixed number of lanes straight
+    /// from them.
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     pub z: Vec<f64>,
@@ -129,9 +137,10 @@ impl SortedPoints {
     fn fill_columns(&mut self, binning: &Binning, parallel: bool) {
         const CHUNK: usize = 8192;
         let n = self.order.len();
-        resize_exact(&mut self.x, n, 0.0);
-        resize_exact(&mut self.y, n, 0.0);
-        resize_exact(&mut self.z, n, 0.0);
+        for column in [&mut self.x, &mut self.y, &mut self.z] {
+            resize_exact(column, n + PADDING, 0.0);
+            column[n..].fill(f64::NAN);
+        }
         resize_exact(&mut self.image, if binning.image.is_empty() { 0 } else { n }, [0; 3]);
         let wrapped = &binning.wrapped;
         type Columns<'a> = (((&'a mut [f64], &'a mut [f64]), &'a mut [f64]), &'a [u32]);
@@ -146,7 +155,7 @@ impl SortedPoints {
                 *m = binning.image[i as usize];
             }
         };
-        let (x, y, z, order) = (&mut self.x, &mut self.y, &mut self.z, &self.order);
+        let (x, y, z, order) = (&mut self.x[..n], &mut self.y[..n], &mut self.z[..n], &self.order);
         if parallel && n >= 4 * CHUNK {
             let chunks = x.par_chunks_mut(CHUNK).zip(y.par_chunks_mut(CHUNK)).zip(z.par_chunks_mut(CHUNK));
             chunks.zip(order.par_chunks(CHUNK)).for_each(coordinates);

@@ -87,16 +87,28 @@ pub(crate) enum Limit<'a> {
     Reach { rho_i: f64, rho: &'a [f64] },
 }
 
+/// The shift vectors added to the candidates' differences, (x_j - x_i) + v: none, one per
+/// candidate (a column each), or one for all of them (a run seen through one periodic face).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Shift<'a> {
+    None,
+    Columns([&'a [f64]; 3]),
+    Same([f64; 3]),
+}
+
 /// Bit k set when candidate k of the columns `c` (whole groups of `LANES`, at most 64
-/// candidates), seen from `xi` through the shift vectors `v` (when given), is within `limit`.
+/// candidates), seen from `xi` through the shift vectors `v`, is within `limit`.
 /// Entries may be NaN: never within. One call per block of candidates, so that the point's
 /// coordinates and the limit are broadcast once per block, not once per group of lanes.
 #[inline(always)]
 #[allow(unsafe_code)]
-pub(crate) fn block_mask(simd: Simd, xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f64]; 3]>, limit: Limit) -> u64 {
+pub(crate) fn block_mask(simd: Simd, xi: [f64; 3], c: [&[f64]; 3], v: Shift, limit: Limit) -> u64 {
     let n = c[0].len();
     assert!(n.is_multiple_of(LANES) && n <= u64::BITS as usize, "whole groups of lanes, one bit each");
-    assert!(c.iter().chain(v.iter().flatten()).all(|col| col.len() == n), "columns of one length");
+    assert!(c.iter().all(|col| col.len() == n), "columns of one length");
+    if let Shift::Columns(v) = v {
+        assert!(v.iter().all(|col| col.len() == n), "shift columns of the candidates' length");
+    }
     if let Limit::Reach { rho, .. } = limit {
         assert_eq!(rho.len(), n, "a reach radius per candidate");
     }
@@ -115,12 +127,14 @@ pub(crate) fn block_mask(simd: Simd, xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[
 }
 
 #[inline(always)]
-fn block_portable(xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f64]; 3]>, limit: Limit) -> u64 {
+fn block_portable(xi: [f64; 3], c: [&[f64]; 3], v: Shift, limit: Limit) -> u64 {
     let mut mask = 0;
     for k in 0..c[0].len() {
         let mut r = [c[0][k] - xi[0], c[1][k] - xi[1], c[2][k] - xi[2]];
-        if let Some(v) = v {
-            r = [r[0] + v[0][k], r[1] + v[1][k], r[2] + v[2][k]];
+        match v {
+            Shift::None => {}
+            Shift::Columns(v) => r = [r[0] + v[0][k], r[1] + v[1][k], r[2] + v[2][k]],
+            Shift::Same(v) => r = [r[0] + v[0], r[1] + v[1], r[2] + v[2]],
         }
         let limit = match limit {
             Limit::All(l) => l,
@@ -134,7 +148,7 @@ fn block_portable(xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f64]; 3]>, limit: L
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod x86 {
-    use super::{Limit, LANES};
+    use super::{Limit, Shift, LANES};
     use std::arch::x86_64::*;
 
     /// Only where the CPU has AVX-512F, with columns of whole groups of `LANES` (at most 64
@@ -142,7 +156,7 @@ mod x86 {
     /// into the leaf loop compiled for AVX-512 (`search_leaves_avx512`), whose feature its
     /// intrinsics then take: a function of its own was called once per block, out of line.
     #[inline(always)]
-    pub unsafe fn block_avx512(xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f64]; 3]>, limit: Limit) -> u64 {
+    pub unsafe fn block_avx512(xi: [f64; 3], c: [&[f64]; 3], v: Shift, limit: Limit) -> u64 {
         let (bx, by, bz) = (_mm512_set1_pd(xi[0]), _mm512_set1_pd(xi[1]), _mm512_set1_pd(xi[2]));
         let (all, rho_i, rho) = match limit {
             Limit::All(l) => (_mm512_set1_pd(l), _mm512_setzero_pd(), None),
@@ -155,10 +169,18 @@ mod x86 {
                 let mut rx = _mm512_sub_pd(_mm512_loadu_pd(c[0].as_ptr().add(at)), bx);
                 let mut ry = _mm512_sub_pd(_mm512_loadu_pd(c[1].as_ptr().add(at)), by);
                 let mut rz = _mm512_sub_pd(_mm512_loadu_pd(c[2].as_ptr().add(at)), bz);
-                if let Some(v) = v {
-                    rx = _mm512_add_pd(rx, _mm512_loadu_pd(v[0].as_ptr().add(at)));
-                    ry = _mm512_add_pd(ry, _mm512_loadu_pd(v[1].as_ptr().add(at)));
-                    rz = _mm512_add_pd(rz, _mm512_loadu_pd(v[2].as_ptr().add(at)));
+                match v {
+                    Shift::None => {}
+                    Shift::Columns(v) => {
+                        rx = _mm512_add_pd(rx, _mm512_loadu_pd(v[0].as_ptr().add(at)));
+                        ry = _mm512_add_pd(ry, _mm512_loadu_pd(v[1].as_ptr().add(at)));
+                        rz = _mm512_add_pd(rz, _mm512_loadu_pd(v[2].as_ptr().add(at)));
+                    }
+                    Shift::Same(v) => {
+                        rx = _mm512_add_pd(rx, _mm512_set1_pd(v[0]));
+                        ry = _mm512_add_pd(ry, _mm512_set1_pd(v[1]));
+                        rz = _mm512_add_pd(rz, _mm512_set1_pd(v[2]));
+                    }
                 }
                 let d2 =
                     _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(rx, rx), _mm512_mul_pd(ry, ry)), _mm512_mul_pd(rz, rz));
@@ -178,7 +200,7 @@ mod x86 {
     /// Only where the CPU has AVX2, with columns as for [`block_avx512`]: 4 lanes a register.
     /// Inlined into `search_leaves_avx2`, as [`block_avx512`] is.
     #[inline(always)]
-    pub unsafe fn block_avx2(xi: [f64; 3], c: [&[f64]; 3], v: Option<[&[f64]; 3]>, limit: Limit) -> u64 {
+    pub unsafe fn block_avx2(xi: [f64; 3], c: [&[f64]; 3], v: Shift, limit: Limit) -> u64 {
         let (bx, by, bz) = (_mm256_set1_pd(xi[0]), _mm256_set1_pd(xi[1]), _mm256_set1_pd(xi[2]));
         let (all, rho_i, rho) = match limit {
             Limit::All(l) => (_mm256_set1_pd(l), _mm256_setzero_pd(), None),
@@ -191,10 +213,18 @@ mod x86 {
                 let mut rx = _mm256_sub_pd(_mm256_loadu_pd(c[0].as_ptr().add(at)), bx);
                 let mut ry = _mm256_sub_pd(_mm256_loadu_pd(c[1].as_ptr().add(at)), by);
                 let mut rz = _mm256_sub_pd(_mm256_loadu_pd(c[2].as_ptr().add(at)), bz);
-                if let Some(v) = v {
-                    rx = _mm256_add_pd(rx, _mm256_loadu_pd(v[0].as_ptr().add(at)));
-                    ry = _mm256_add_pd(ry, _mm256_loadu_pd(v[1].as_ptr().add(at)));
-                    rz = _mm256_add_pd(rz, _mm256_loadu_pd(v[2].as_ptr().add(at)));
+                match v {
+                    Shift::None => {}
+                    Shift::Columns(v) => {
+                        rx = _mm256_add_pd(rx, _mm256_loadu_pd(v[0].as_ptr().add(at)));
+                        ry = _mm256_add_pd(ry, _mm256_loadu_pd(v[1].as_ptr().add(at)));
+                        rz = _mm256_add_pd(rz, _mm256_loadu_pd(v[2].as_ptr().add(at)));
+                    }
+                    Shift::Same(v) => {
+                        rx = _mm256_add_pd(rx, _mm256_set1_pd(v[0]));
+                        ry = _mm256_add_pd(ry, _mm256_set1_pd(v[1]));
+                        rz = _mm256_add_pd(rz, _mm256_set1_pd(v[2]));
+                    }
                 }
                 let d2 =
                     _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)), _mm256_mul_pd(rz, rz));
@@ -250,14 +280,17 @@ mod tests {
             let v = [&shifts[0][..], &shifts[1][..], &shifts[2][..]];
             let rho: Vec<f64> = (0..n).map(|_| random()).collect();
             let rho_i = random();
-            for shifted in [None, Some(v)] {
+            let same = [shifts[0][0], shifts[1][0], shifts[2][0]];
+            for shifted in [Shift::None, Shift::Columns(v), Shift::Same(same)] {
                 let want = block_mask(Simd::Portable, xi, c, shifted, Limit::All(limit));
                 let reach = Limit::Reach { rho_i, rho: &rho };
                 let want_reach = block_mask(Simd::Portable, xi, c, shifted, reach);
                 for k in 0..n {
                     let mut r = [cols[0][k] - xi[0], cols[1][k] - xi[1], cols[2][k] - xi[2]];
-                    if let Some(v) = shifted {
-                        r = [r[0] + v[0][k], r[1] + v[1][k], r[2] + v[2][k]];
+                    match shifted {
+                        Shift::None => {}
+                        Shift::Columns(v) => r = [r[0] + v[0][k], r[1] + v[1][k], r[2] + v[2][k]],
+                        Shift::Same(v) => r = [r[0] + v[0], r[1] + v[1], r[2] + v[2]],
                     }
                     let d2 = crate::search::norm2(r);
                     assert_eq!(want >> k & 1 == 1, d2 <= limit, "candidate {k} of {n}");
@@ -269,7 +302,7 @@ mod tests {
                     assert_eq!(block_mask(path, xi, c, shifted, Limit::All(limit)), want, "{path:?} round {round}");
                     assert_eq!(block_mask(path, xi, c, shifted, reach), want_reach, "{path:?} reach, round {round}");
                 }
-                if round % 2 == 0 && shifted.is_none() {
+                if round % 2 == 0 && matches!(shifted, Shift::None) {
                     assert_ne!(want & 1 << edge, 0, "the candidate at the limit passes");
                 }
             }

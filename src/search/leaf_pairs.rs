@@ -3,11 +3,12 @@
 //! its half-stencil neighbours, every pair handed to a `PairSink`.
 
 use crate::cells::levels::CoarseCells;
-use crate::cells::sorted_points::{LeafSet, SortedPoints};
+use crate::cells::sorted_points::{LeafSet, SortedPoints, PADDING};
 use crate::geometry::binning::Binning;
 use crate::geometry::simulation_box::Basis;
 use crate::memory::vec_bytes;
-use crate::search::lanes::{block_mask, Limit, Simd, LANES};
+use crate::search::lanes::{block_mask, Limit, Shift, Simd, LANES};
+use crate::search::near_boxes::{NeighborBoxes, MAX_BOXES};
 use crate::search::{input_shift, norm2, pair_vector, HitRows, PairSink, BLOCK};
 use std::ops::{ControlFlow, Range};
 
@@ -49,10 +50,28 @@ pub(crate) struct Neighborhood {
     /// `reset_counts`.
     pub tests: u64,
     pub visits: u64,
-    /// Leaves tested without gathering (`direct_leaf`) since the last `reset_counts`.
+    /// Leaves tested without gathering (`direct_leaf`), and leaves whose points were tested
+    /// against their neighbours' boxes first (`leaf_against_boxes`), since the last
+    /// `reset_counts`.
     pub direct_leaves: u64,
-    /// Gathers every leaf's candidates, sparse or not: a test compares the two ways.
-    pub gather_every_leaf: bool,
+    pub box_leaves: u64,
+    /// The neighbours' boxes of the current leaf, for `leaf_against_boxes`.
+    boxes: NeighborBoxes,
+    /// One way of testing for every leaf that can take it, instead of the cheapest: the tests
+    /// compare the ways.
+    pub forced: Option<LeafTests>,
+}
+
+/// The ways a leaf's points are tested against their candidates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(not(test), allow(dead_code))] // forced by the tests only
+pub(crate) enum LeafTests {
+    /// The candidates gathered into one run (every leaf can take it).
+    Gathered,
+    /// Straight from the sorted columns, leaf by leaf (`direct_leaf`: sparse leaves).
+    InPlace,
+    /// Each point against the neighbours' boxes first (`leaf_against_boxes`: wide leaves).
+    Boxes,
 }
 
 /// Copies `from` into `to` without a call to memcpy, which costs more than the copy for the
@@ -87,6 +106,7 @@ impl Neighborhood {
         self.tests = 0;
         self.visits = 0;
         self.direct_leaves = 0;
+        self.box_leaves = 0;
     }
 
     /// Empties the columns and sizes them for `count` candidates and the padding.
@@ -285,6 +305,10 @@ fn search_leaves_with<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: Pa
     let limit = binning.squared_limit();
     let cutoff = limit.sqrt();
     let ghosts = owned != u32::MAX;
+    // Leaves at least `BOX_WIDTHS` cutoffs wide test their points against the neighbours'
+    // boxes first: a point's sphere then meets few of them.
+    let boxes_first =
+        !REACH && !sorted.bounds.is_empty() && binning.leaf_width.iter().all(|&w| w >= BOX_WIDTHS * cutoff);
     // The end of a leaf's owned points (a binary search, only when there are ghosts).
     let owned_end = |r: Range<usize>| {
         if ghosts {
@@ -303,11 +327,21 @@ fn search_leaves_with<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: Pa
             continue;
         }
         set.half_neighbors(binning, a, &mut cache, &mut neighbors);
-        if !sorted.bounds.is_empty() {
+        let against_boxes = boxes_first && neighbors.len() <= MAX_BOXES;
+        if !sorted.bounds.is_empty() && !against_boxes {
             cull_neighbors::<REACH>(sorted, basis, a, cutoff, &mut neighbors);
         }
         let a_owned = owned_end(ra.clone());
         neighborhood.visits += 1 + neighbors.len() as u64;
+        if against_boxes && neighborhood.forced.is_none_or(|f| f == LeafTests::Boxes) {
+            neighborhood.box_leaves += 1;
+            neighborhood.boxes.fill(sorted, basis, &neighbors, cutoff, &owned_end);
+            let a = (ra.clone(), a_owned, ghosts);
+            let tests = &mut neighborhood.tests;
+            let boxes = &neighborhood.boxes;
+            leaf_against_boxes::<GEOMETRY, S>(simd, sorted, boxes, a, limit, tests, &mut rows, sink)?;
+            continue;
+        }
         // The neighbours in batches of at most `NEIGHBORHOOD_POINTS` points (one batch but
         // where a cutoff many times the box puts a leaf's images by the thousand around it).
         let mut next = 0;
@@ -325,7 +359,8 @@ fn search_leaves_with<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: Pa
             }
             let batch = &neighbors[next..end];
             let sparse = count <= BLOCK && ra.len() * count <= DIRECT_TESTS;
-            if first_batch && end == neighbors.len() && sparse && !neighborhood.gather_every_leaf {
+            let in_place = neighborhood.forced.is_none_or(|f| f == LeafTests::InPlace);
+            if first_batch && end == neighbors.len() && sparse && in_place {
                 // A sparse leaf: its few candidates cost more to gather than to test where
                 // they lie.
                 neighborhood.direct_leaves += 1;
@@ -383,6 +418,159 @@ fn search_leaves_with<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: Pa
     neighborhood.cache = cache;
     neighborhood.rows = Some(rows);
     ControlFlow::Continue(())
+}
+
+/// Leaves this many cutoffs wide, or wider, test each point against their neighbours' boxes
+/// first (`leaf_against_boxes`). At one cutoff the sphere of a point meets most of the 13 boxes,
+/// and the box tests only add to the work.
+const BOX_WIDTHS: f64 = 2.0;
+
+/// The leaf `a` = (its sorted points, the end of its owned ones) against its neighbours, given
+/// with their `boxes`: each point is tested against the boxes first ([`NeighborBoxes::near`]),
+/// then against the points of the near ones only, straight from the sorted columns. The
+/// pairs come in the order of the gathered candidates ([`search_leaves`]), each tested with
+/// the operations of [`block_mask`]: the same list, bit for bit. Counts its distance tests
+/// into `tests`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn leaf_against_boxes<const GEOMETRY: bool, S: PairSink>(
+    simd: Simd,
+    sorted: &SortedPoints,
+    boxes: &NeighborBoxes,
+    (ra, a_owned, ghosts): (Range<usize>, usize, bool),
+    limit: f64,
+    tests: &mut u64,
+    rows: &mut HitRows,
+    sink: &mut S,
+) -> ControlFlow<()> {
+    // No closures here: a closure does not take the target features of the function it is
+    // in, and the lanes' intrinsics in it were called out of line, each one.
+    for si in ra.clone() {
+        let owned = si < a_owned;
+        // As in `direct_leaf`: an owned point meets the leaf's later points, the near
+        // neighbours' owned points and then their ghosts; a ghost only their owned points.
+        if owned {
+            *tests += (ra.end - si - 1) as u64;
+            let own = si + 1..ra.end;
+            point_against_slots::<false, GEOMETRY, S>(simd, sorted, si, own, ([0; 3], [0.0; 3]), limit, rows, sink)?;
+        }
+        let near = boxes.near(simd, sorted.point(si));
+        let parts: &[bool] = if ghosts && owned { &[true, false] } else { &[true] };
+        for &part in parts {
+            let (unshifted, shifted) = (near & boxes.unshifted, near & !boxes.unshifted);
+            point_against_boxes::<false, GEOMETRY, S>(
+                simd, sorted, si, boxes, unshifted, part, limit, tests, rows, sink,
+            )?;
+            point_against_boxes::<true, GEOMETRY, S>(simd, sorted, si, boxes, shifted, part, limit, tests, rows, sink)?;
+        }
+    }
+    ControlFlow::Continue(())
+}
+
+/// Sorted point `si` against the points of the neighbours `bits` of `boxes`, their owned
+/// points or (not `owned`) their ghosts, all unshifted or all `SHIFTED`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn point_against_boxes<const SHIFTED: bool, const GEOMETRY: bool, S: PairSink>(
+    simd: Simd,
+    sorted: &SortedPoints,
+    si: usize,
+    boxes: &NeighborBoxes,
+    mut bits: u32,
+    owned: bool,
+    limit: f64,
+    tests: &mut u64,
+    rows: &mut HitRows,
+    sink: &mut S,
+) -> ControlFlow<()> {
+    while bits != 0 {
+        let k = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        let (run, shift, v) = boxes.run(k, owned);
+        *tests += run.len() as u64;
+        point_against_slots::<SHIFTED, GEOMETRY, S>(simd, sorted, si, run, (shift, v), limit, rows, sink)?;
+    }
+    ControlFlow::Continue(())
+}
+
+/// Sorted point `si` against the sorted slots `run`, all seen through leaf-level `shift`
+/// (vector `v`) where `SHIFTED`, straight from the sorted columns. A run of at most `PADDING`
+/// points (most, in a gas) takes that many lanes whatever its length, and no branch on it;
+/// longer ones go in blocks of `LANES` at a time.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn point_against_slots<const SHIFTED: bool, const GEOMETRY: bool, S: PairSink>(
+    simd: Simd,
+    sorted: &SortedPoints,
+    si: usize,
+    run: Range<usize>,
+    (shift, v): ([i32; 3], [f64; 3]),
+    limit: f64,
+    rows: &mut HitRows,
+    sink: &mut S,
+) -> ControlFlow<()> {
+    let xi = sorted.point(si);
+    let through = if SHIFTED { Shift::Same(v) } else { Shift::None };
+    let vector = |m: usize| {
+        let xj = sorted.point(m);
+        if SHIFTED {
+            pair_vector(xi, xj, v)
+        } else {
+            [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]]
+        }
+    };
+    let mut start = run.start;
+    if run.len() <= PADDING {
+        let end = start + PADDING;
+        let columns = [&sorted.x[start..end], &sorted.y[start..end], &sorted.z[start..end]];
+        let hits = block_mask(simd, xi, columns, through, Limit::All(limit)) & !(u64::MAX << run.len());
+        if hits != 0 {
+            hand_hits::<GEOMETRY, S>(sorted, si, hits, rows, sink, |k| (start + k, shift), |k| vector(start + k))?;
+        }
+        return ControlFlow::Continue(());
+    }
+    while start < run.end {
+        let len = (run.end - start).min(BLOCK);
+        let end = start + len.div_ceil(LANES) * LANES;
+        let columns = [&sorted.x[start..end], &sorted.y[start..end], &sorted.z[start..end]];
+        let hits = block_mask(simd, xi, columns, through, Limit::All(limit)) & (u64::MAX >> (BLOCK - len));
+        if hits != 0 {
+            hand_hits::<GEOMETRY, S>(sorted, si, hits, rows, sink, |k| (start + k, shift), |k| vector(start + k))?;
+        }
+        start += len;
+    }
+    ControlFlow::Continue(())
+}
+
+/// The accepted candidates of one block (`hits`, bit k for candidate k) into `rows`, then to
+/// the sink at once: `candidate(k)` gives candidate k's sorted slot and leaf-level shift,
+/// `vector(k)` its pair vector (with `GEOMETRY`), by the operations of the lanes: the same bits.
+#[inline(always)]
+fn hand_hits<const GEOMETRY: bool, S: PairSink>(
+    sorted: &SortedPoints,
+    si: usize,
+    mut hits: u64,
+    rows: &mut HitRows,
+    sink: &mut S,
+    candidate: impl Fn(usize) -> (usize, [i32; 3]),
+    vector: impl Fn(usize) -> [f64; 3],
+) -> ControlFlow<()> {
+    let mut n = 0;
+    while hits != 0 {
+        let k = hits.trailing_zeros() as usize;
+        hits &= hits - 1;
+        let (sj, shift) = candidate(k);
+        rows.slot[n] = sj as u32;
+        rows.j[n] = sorted.order[sj];
+        rows.shift[n] = input_shift(&sorted.image, si, sj, shift);
+        if GEOMETRY {
+            let r = vector(k);
+            (rows.vector[n], rows.d2[n]) = (r, norm2(r));
+        }
+        n += 1;
+    }
+    rows.len = n;
+    sink.sorted_rows(si as u32, sorted.order[si], rows)
 }
 
 /// Most distance tests (points times candidates) of a leaf tested without gathering its
@@ -535,7 +723,6 @@ fn point_against_run<const SHIFTED: bool, const REACH: bool, const GEOMETRY: boo
             [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]]
         }
     };
-    let (i, image) = (sorted.order[si], &sorted.image);
     let rho_i = if REACH { sorted.rho[si] } else { 0.0 };
     // Blocks of up to `BLOCK` candidates: the mask of their lanes first (no branch), then the
     // accepted ones, few of them.
@@ -545,33 +732,19 @@ fn point_against_run<const SHIFTED: bool, const REACH: bool, const GEOMETRY: boo
         let end = start + len.div_ceil(LANES) * LANES;
         let columns = [&c.x[start..end], &c.y[start..end], &c.z[start..end]];
         let limit = if REACH { Limit::Reach { rho_i, rho: &c.rho[start..end] } } else { Limit::All(limit) };
-        let v = SHIFTED.then(|| {
+        let v = if SHIFTED {
             let k = start - c.shifted..end - c.shifted;
-            [&c.vx[k.clone()], &c.vy[k.clone()], &c.vz[k]]
-        });
-        let mut hits = block_mask(simd, xi, columns, v, limit);
-        hits &= u64::MAX >> (BLOCK - len);
+            Shift::Columns([&c.vx[k.clone()], &c.vy[k.clone()], &c.vz[k]])
+        } else {
+            Shift::None
+        };
+        let hits = block_mask(simd, xi, columns, v, limit) & (u64::MAX >> (BLOCK - len));
         if hits != 0 {
-            // The accepted candidates into rows, then to the sink at once.
-            let mut n = 0;
-            while hits != 0 {
-                let k = hits.trailing_zeros() as usize;
-                hits &= hits - 1;
+            let candidate = |k: usize| {
                 let m = start + k;
-                let sj = c.slot[m] as usize;
-                let shift = if SHIFTED { c.shift[m - c.shifted] } else { [0; 3] };
-                rows.slot[n] = sj as u32;
-                rows.j[n] = sorted.order[sj];
-                rows.shift[n] = input_shift(image, si, sj, shift);
-                if GEOMETRY {
-                    // The same operations as the lanes': the same bits.
-                    let r = vector(m);
-                    (rows.vector[n], rows.d2[n]) = (r, norm2(r));
-                }
-                n += 1;
-            }
-            rows.len = n;
-            sink.sorted_rows(si as u32, i, rows)?;
+                (c.slot[m] as usize, if SHIFTED { c.shift[m - c.shifted] } else { [0; 3] })
+            };
+            hand_hits::<GEOMETRY, S>(sorted, si, hits, rows, sink, candidate, |k| vector(start + k))?;
         }
         start += len;
     }

@@ -5,6 +5,7 @@
 pub(crate) mod brute_force;
 pub(crate) mod lanes;
 pub(crate) mod leaf_pairs;
+pub(crate) mod near_boxes;
 pub(crate) mod per_particle;
 
 use std::ops::ControlFlow;
