@@ -53,12 +53,16 @@ fn bin_point(p: &[f64; 3], basis: &Basis, dims: [u32; 3], lowest: [f64; 3], leaf
     let mut c = [0u32; 3];
     for k in 0..3 {
         let cell = if basis.periodic[k] {
-            let n = floor(s[k]);
-            if n.abs() > MAX_IMAGE {
-                return Err(n);
+            // Most points lie in the primary cell: no period to remove (the floor, its checks
+            // and casts took half of the binning).
+            if !(0.0..1.0).contains(&s[k]) {
+                let n = floor(s[k]);
+                if n.abs() > MAX_IMAGE {
+                    return Err(n);
+                }
+                image[k] = n as i32;
+                s[k] -= n;
             }
-            image[k] = n as i32;
-            s[k] -= n;
             s[k] * dims[k] as f64
         } else {
             (s[k] - lowest[k]) / leaf_side
