@@ -188,11 +188,15 @@ impl SortedPoints {
         for leaf in 0..leaves {
             let run = self.range(leaf);
             let mut b = Bounds { lo: [f64::INFINITY; 3], hi: [f64::NEG_INFINITY; 3] };
-            for (k, column) in [&self.x, &self.y, &self.z].into_iter().enumerate() {
-                for &c in &column[run.clone()] {
-                    b.lo[k] = b.lo[k].min(c);
-                    b.hi[k] = b.hi[k].max(c);
+            // One pass over the leaf's points, with comparisons rather than `f64::min`, which
+            // adds instructions for NaN (there is none here).
+            for s in run.clone() {
+                for (k, c) in self.point(s).into_iter().enumerate() {
+                    b.lo[k] = if c < b.lo[k] { c } else { b.lo[k] };
+                    b.hi[k] = if c > b.hi[k] { c } else { b.hi[k] };
                 }
+            }
+            for k in 0..3 {
                 largest = largest.max(b.lo[k].abs()).max(b.hi[k].abs());
             }
             self.bounds.push(b);
