@@ -98,8 +98,8 @@ impl NeighborBoxes {
     }
 
     /// The neighbours (bit k for the k-th) whose box lies within the limit of `xi`, on path
-    /// `simd`: every lane tested, then one mask (a branch per box mispredicted). Every path
-    /// gives the same mask.
+    /// `simd`: every register of lanes that holds a neighbour tested, then one mask (a branch
+    /// per box mispredicted). Every path gives the same mask.
     #[inline(always)]
     #[allow(unsafe_code)]
     pub fn near(&self, simd: Simd, xi: [f64; 3]) -> u32 {
@@ -154,10 +154,10 @@ mod x86 {
         let limit = _mm512_set1_pd(b.limit);
         let zero = _mm512_setzero_pd();
         let mut mask = 0u32;
-        for at in (0..MAX_BOXES).step_by(8) {
+        for at in (0..b.len).step_by(8) {
             let mut d2 = zero;
             for a in 0..3 {
-                // SAFETY: each column holds MAX_BOXES entries, a multiple of 8.
+                // SAFETY: each column holds MAX_BOXES entries, a multiple of 8, and at <= len.
                 unsafe {
                     let x = _mm512_set1_pd(xi[a]);
                     let low = _mm512_sub_pd(_mm512_loadu_pd(b.lo[a].as_ptr().add(at)), x);
@@ -178,10 +178,10 @@ mod x86 {
         let limit = _mm256_set1_pd(b.limit);
         let zero = _mm256_setzero_pd();
         let mut mask = 0u32;
-        for at in (0..MAX_BOXES).step_by(4) {
+        for at in (0..b.len).step_by(4) {
             let mut d2 = zero;
             for a in 0..3 {
-                // SAFETY: each column holds MAX_BOXES entries, a multiple of 4.
+                // SAFETY: each column holds MAX_BOXES entries, a multiple of 4, and at <= len.
                 unsafe {
                     let x = _mm256_set1_pd(xi[a]);
                     let low = _mm256_sub_pd(_mm256_loadu_pd(b.lo[a].as_ptr().add(at)), x);
