@@ -1,6 +1,9 @@
 //! The leaf-against-leaf distance tests shared by the octree and the grid: points stored
 //! contiguously per leaf (structure of arrays), each leaf tested against itself and against
-//! its half-stencil neighbours, every pair handed to a `PairSink`.
+//! its half-stencil neighbours, every pair handed to a `PairSink`. A leaf's candidates are
+//! gathered into one run, tested where they lie (sparse leaves), or, in leaves several cutoffs
+//! wide, tested only where a point's own test of the neighbours' boxes lets them through
+//! (`leaf_against_boxes`): the same list every way.
 
 use crate::cells::levels::CoarseCells;
 use crate::cells::sorted_points::{LeafSet, SortedPoints, PADDING};
