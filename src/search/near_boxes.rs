@@ -145,7 +145,7 @@ impl NeighborBoxes {
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 mod x86 {
-    use super::{NeighborBoxes, MAX_BOXES};
+    use super::NeighborBoxes;
     use std::arch::x86_64::*;
 
     /// Only where the CPU has AVX-512F; inlined into the leaf loop compiled for it.
