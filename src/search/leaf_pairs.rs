@@ -453,9 +453,18 @@ fn leaf_against_boxes<const GEOMETRY: bool, S: PairSink>(
         // As in `direct_leaf`: an owned point meets the leaf's later points, the near
         // neighbours' owned points and then their ghosts; a ghost only their owned points.
         if owned {
-            *tests += (ra.end - si - 1) as u64;
+            // The later points of the leaf: none for its last point, and one group of lanes
+            // for most others (their count falls point by point, so the branch predicts).
             let own = si + 1..ra.end;
-            point_against_slots::<false, GEOMETRY, S>(simd, sorted, si, own, ([0; 3], [0.0; 3]), limit, rows, sink)?;
+            *tests += own.len() as u64;
+            let none = ([0; 3], [0.0; 3]);
+            match own.len() {
+                0 => {}
+                1..=LANES => {
+                    point_against_lanes::<LANES, false, GEOMETRY, S>(simd, sorted, si, own, none, limit, rows, sink)?
+                }
+                _ => point_against_slots::<false, GEOMETRY, S>(simd, sorted, si, own, none, limit, rows, sink)?,
+            }
         }
         let near = boxes.near(simd, sorted.point(si));
         let parts: &[bool] = if ghosts && owned { &[true, false] } else { &[true] };
@@ -522,16 +531,19 @@ fn point_against_slots<const SHIFTED: bool, const GEOMETRY: bool, S: PairSink>(
             [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]]
         }
     };
-    let mut start = run.start;
     if run.len() <= PADDING {
-        let end = start + PADDING;
-        let columns = [&sorted.x[start..end], &sorted.y[start..end], &sorted.z[start..end]];
-        let hits = block_mask(simd, xi, columns, through, Limit::All(limit)) & !(u64::MAX << run.len());
-        if hits != 0 {
-            hand_hits::<GEOMETRY, S>(sorted, si, hits, rows, sink, |k| (start + k, shift), |k| vector(start + k))?;
-        }
-        return ControlFlow::Continue(());
+        return point_against_lanes::<PADDING, SHIFTED, GEOMETRY, S>(
+            simd,
+            sorted,
+            si,
+            run,
+            (shift, v),
+            limit,
+            rows,
+            sink,
+        );
     }
+    let mut start = run.start;
     while start < run.end {
         let len = (run.end - start).min(BLOCK);
         let end = start + len.div_ceil(LANES) * LANES;
@@ -541,6 +553,40 @@ fn point_against_slots<const SHIFTED: bool, const GEOMETRY: bool, S: PairSink>(
             hand_hits::<GEOMETRY, S>(sorted, si, hits, rows, sink, |k| (start + k, shift), |k| vector(start + k))?;
         }
         start += len;
+    }
+    ControlFlow::Continue(())
+}
+
+/// [`point_against_slots`] for a run of at most `N` points (`N` a whole number of lane groups,
+/// at most `PADDING`): `N` lanes whatever its length, and no branch on it.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn point_against_lanes<const N: usize, const SHIFTED: bool, const GEOMETRY: bool, S: PairSink>(
+    simd: Simd,
+    sorted: &SortedPoints,
+    si: usize,
+    run: Range<usize>,
+    (shift, v): ([i32; 3], [f64; 3]),
+    limit: f64,
+    rows: &mut HitRows,
+    sink: &mut S,
+) -> ControlFlow<()> {
+    debug_assert!(run.len() <= N && N <= PADDING);
+    let xi = sorted.point(si);
+    let through = if SHIFTED { Shift::Same(v) } else { Shift::None };
+    let (start, end) = (run.start, run.start + N);
+    let columns = [&sorted.x[start..end], &sorted.y[start..end], &sorted.z[start..end]];
+    let hits = block_mask(simd, xi, columns, through, Limit::All(limit)) & !(u64::MAX << run.len());
+    if hits != 0 {
+        let vector = |k: usize| {
+            let xj = sorted.point(start + k);
+            if SHIFTED {
+                pair_vector(xi, xj, v)
+            } else {
+                [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]]
+            }
+        };
+        hand_hits::<GEOMETRY, S>(sorted, si, hits, rows, sink, |k| (start + k, shift), vector)?;
     }
     ControlFlow::Continue(())
 }
