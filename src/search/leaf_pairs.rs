@@ -523,14 +523,6 @@ fn point_against_slots<const SHIFTED: bool, const GEOMETRY: bool, S: PairSink>(
 ) -> ControlFlow<()> {
     let xi = sorted.point(si);
     let through = if SHIFTED { Shift::Same(v) } else { Shift::None };
-    let vector = |m: usize| {
-        let xj = sorted.point(m);
-        if SHIFTED {
-            pair_vector(xi, xj, v)
-        } else {
-            [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]]
-        }
-    };
     if run.len() <= PADDING {
         return point_against_lanes::<PADDING, SHIFTED, GEOMETRY, S>(
             simd,
@@ -550,7 +542,8 @@ fn point_against_slots<const SHIFTED: bool, const GEOMETRY: bool, S: PairSink>(
         let columns = [&sorted.x[start..end], &sorted.y[start..end], &sorted.z[start..end]];
         let hits = block_mask(simd, xi, columns, through, Limit::All(limit)) & (u64::MAX >> (BLOCK - len));
         if hits != 0 {
-            hand_hits::<GEOMETRY, S>(sorted, si, hits, rows, sink, |k| (start + k, shift), |k| vector(start + k))?;
+            let vector = |k: usize| slot_vector::<SHIFTED>(sorted, xi, start + k, v);
+            hand_hits::<GEOMETRY, S>(sorted, si, hits, rows, sink, |k| (start + k, shift), vector)?;
         }
         start += len;
     }
@@ -578,17 +571,22 @@ fn point_against_lanes<const N: usize, const SHIFTED: bool, const GEOMETRY: bool
     let columns = [&sorted.x[start..end], &sorted.y[start..end], &sorted.z[start..end]];
     let hits = block_mask(simd, xi, columns, through, Limit::All(limit)) & !(u64::MAX << run.len());
     if hits != 0 {
-        let vector = |k: usize| {
-            let xj = sorted.point(start + k);
-            if SHIFTED {
-                pair_vector(xi, xj, v)
-            } else {
-                [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]]
-            }
-        };
+        let vector = |k: usize| slot_vector::<SHIFTED>(sorted, xi, start + k, v);
         hand_hits::<GEOMETRY, S>(sorted, si, hits, rows, sink, |k| (start + k, shift), vector)?;
     }
     ControlFlow::Continue(())
+}
+
+/// The pair vector from `xi` to sorted slot `m`, through `v` where `SHIFTED`: the lanes'
+/// operations, so the same bits.
+#[inline(always)]
+fn slot_vector<const SHIFTED: bool>(sorted: &SortedPoints, xi: [f64; 3], m: usize, v: [f64; 3]) -> [f64; 3] {
+    let xj = sorted.point(m);
+    if SHIFTED {
+        pair_vector(xi, xj, v)
+    } else {
+        [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]]
+    }
 }
 
 /// The accepted candidates of one block (`hits`, bit k for candidate k) into `rows`, then to
