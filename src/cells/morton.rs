@@ -394,20 +394,19 @@ impl MortonSort {
             return 0;
         }
         cheapest_level(self.depth, |j| {
+            // Without a branch: where leaves hold a few points each, whether the next key
+            // starts a leaf is a coin toss. A run's k-th point adds 2 k - 1 to its square.
             let (mut leaves, mut squares, mut run) = (0u64, 0u64, 0u64);
             let mut previous = u64::MAX;
             for &key in &self.keys {
                 let cell = key >> (3 * j);
-                if cell == previous {
-                    run += 1;
-                } else {
-                    squares += run * run;
-                    leaves += 1;
-                    run = 1;
-                    previous = cell;
-                }
+                let starts = (cell != previous) as u64;
+                leaves += starts;
+                run = (run + 1) * (1 - starts) + starts;
+                squares += 2 * run - 1;
+                previous = cell;
             }
-            (leaves, squares + run * run)
+            (leaves, squares)
         })
     }
 
