@@ -69,10 +69,13 @@ impl Simd {
 fn best_available() -> Simd {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f") {
+        use std::arch::is_x86_feature_detected as has;
+        // The bit instructions the search is compiled with on both paths (`search_leaves`).
+        let bits = has!("bmi1") && has!("bmi2") && has!("lzcnt") && has!("popcnt");
+        if bits && has!("avx512f") && has!("avx2") {
             return Simd::Avx512;
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if bits && has!("avx2") {
             return Simd::Avx2;
         }
     }

@@ -262,12 +262,14 @@ fn search_leaves_on<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: Pair
     search_leaves_with::<REACH, GEOMETRY, L, S>(Simd::Portable, binning, set, owned, leaves, neighborhood, sink)
 }
 
-/// `search_leaves` compiled with the features of each path.
+/// `search_leaves` compiled with the features of each path: its vector width, and the bit
+/// instructions every CPU with it has (`Simd::detect` checks them all), which count and find
+/// the set bits of the masks in one instruction each (3% of a dense liquid's search).
 #[cfg(target_arch = "x86_64")]
 mod x86 {
     use super::*;
 
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,avx2,bmi1,bmi2,lzcnt,popcnt")]
     pub fn search_leaves_avx512<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: PairSink>(
         binning: &Binning,
         set: &L,
@@ -279,7 +281,7 @@ mod x86 {
         search_leaves_with::<REACH, GEOMETRY, L, S>(Simd::Avx512, binning, set, owned, leaves, neighborhood, sink)
     }
 
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")]
     pub fn search_leaves_avx2<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: PairSink>(
         binning: &Binning,
         set: &L,
