@@ -5,7 +5,7 @@
 use crate::cells::chains::GridChains;
 use crate::cells::grid::{grid_cells, Grid};
 use crate::cells::levels::{LevelLeaves, LevelPlan};
-use crate::cells::morton::MortonSort;
+use crate::cells::morton::{MergeShape, MortonSort};
 use crate::cells::octree::{Octree, OctreeLeaves};
 use crate::cells::sorted_points::LeafSet;
 use crate::cutoffs::CutoffRule;
@@ -180,7 +180,10 @@ impl DirectSearch {
             let (morton, grid, binning, merged) = (&mut self.morton, &mut self.grid, &mut self.binning, &mut merged);
             let owned = owned_points(binning.wrapped.len(), options.ghosts);
             self.parallel.install(threads, || {
-                let counted_levels = if counted { grid.sparse_levels(binning) } else { 0 };
+                // The octree's leaves may take boxes, which make wider leaves pay; the grid's
+                // cells do not (AUTO runs the octree where the leaves merge most).
+                let shape = MergeShape::of(binning, options.algorithm != Algorithm::Grid);
+                let counted_levels = if counted { grid.sparse_levels(binning, &shape) } else { 0 };
                 // AUTO's choice made now (merging only lowers the cell count) tells whether
                 // the octree, the one user of the sort, may run.
                 let sorted = !counted
@@ -192,7 +195,7 @@ impl DirectSearch {
                 let levels = if counted {
                     counted_levels
                 } else if mergeable {
-                    morton.sparse_levels()
+                    morton.sparse_levels(&shape)
                 } else {
                     0
                 };
@@ -470,6 +473,7 @@ mod tests {
             ),
             ("radii", spread(3000, 200.0, 5), SimulationBox::cubic(200.0), Options::new(2.4), Some(&radii)),
         ];
+        let mut in_place = [0; 2];
         for (name, points, simbox, options, radii) in cases {
             for algorithm in [Algorithm::Octree, Algorithm::Grid] {
                 for full in [false, true] {
@@ -494,7 +498,12 @@ mod tests {
                         let name = format!("{name} {algorithm:?} full {full} {forced:?}");
                         match forced {
                             Some(LeafTests::Gathered) => assert_eq!(direct + boxes, 0, "{name}: leaves not gathered"),
-                            Some(LeafTests::InPlace) => assert!(direct > 0 && boxes == 0, "{name}: {direct} {boxes}"),
+                            // In place where the leaf and its neighbours fit one block: in
+                            // some cases of each algorithm (not where the leaves merge most).
+                            Some(LeafTests::InPlace) => {
+                                assert_eq!(boxes, 0, "{name}: {boxes} leaves against boxes");
+                                in_place[(algorithm == Algorithm::Grid) as usize] += direct;
+                            }
                             // Only the octree's merged leaves are wide, and radii keep the leaves
                             // at several levels.
                             Some(LeafTests::Boxes) => assert_eq!(
@@ -513,5 +522,6 @@ mod tests {
                 }
             }
         }
+        assert!(in_place.iter().all(|&d| d > 0), "leaves tested in place, octree and grid: {in_place:?}");
     }
 }

@@ -3,7 +3,7 @@
 
 use crate::cells::faces::{for_each_bit, Entries, StencilFaces};
 use crate::cells::levels::CoarseCells;
-use crate::cells::morton::{cheapest_level, keys_hold, MAX_COARSENING};
+use crate::cells::morton::{cheapest_level, keys_hold, MergeShape, MAX_COARSENING, MAX_COARSENING_UNBOXED};
 use crate::cells::octree::cube_depth;
 use crate::cells::sorted_points::{collect_half_neighbors, LeafSet, SortedPoints};
 use crate::error::Error;
@@ -79,36 +79,62 @@ impl Grid {
         self.sorted.sort(binning, &self.cell, cells, parallel);
     }
 
-    /// The merge level the octree's Morton sort would find ([`MortonSort::sparse_levels`]),
-    /// from counts of the points per cell of `binning` and of the cells 2 and 4 times wider
-    /// (whose corners sit at multiples of 2 and 4, as the octree's merged leaves do): a grid
-    /// needs no Morton order. The levels are counted in one pass over the points, so that
-    /// their increments interleave: at the coarse levels consecutive points share a cell, and
-    /// each level's increments alone wait on one another through memory.
+    /// The merge level the octree's Morton sort would find for `shape` ([`MortonSort::sparse_levels`]),
+    /// from counts of the points per cell of `binning` and of the cells 2, 4 and 8 times wider
+    /// (whose corners sit at multiples of 2, 4 and 8, as the octree's merged leaves do): a grid
+    /// needs no Morton order.
+    ///
+    /// With the boxes, the merged levels are counted first. Level 0 holds at least level 1's
+    /// leaves, and each point adds 1 at least to its squares: where that floor of its cost
+    /// ([`MergeShape::cost_floor`]) is above a merged level's cost (a gas), level 0 cannot be
+    /// the cheapest and is not counted. Its cells are the most, and their counts the slowest.
     ///
     /// [`MortonSort::sparse_levels`]: crate::cells::morton::MortonSort::sparse_levels
-    pub fn sparse_levels(&mut self, binning: &Binning) -> usize {
+    pub fn sparse_levels(&mut self, binning: &Binning, shape: &MergeShape) -> usize {
         let depth = cube_depth(binning.dims);
         if binning.coords.is_empty() || !keys_hold(depth) {
             return 0;
         }
-        let dims: [[u32; 3]; LEVELS] = std::array::from_fn(|j| binning.dims.map(|d| d.div_ceil(1 << j)));
-        for (counts, dims) in self.counts.iter_mut().zip(&dims) {
-            resize_exact(counts, dims.iter().map(|&d| d as usize).product(), 0);
-            counts.fill(0);
+        let mut occupancy = ([0u64; LEVELS], [0u64; LEVELS]);
+        if !shape.boxes {
+            self.count::<0, { MAX_COARSENING_UNBOXED + 1 }>(binning, &mut occupancy);
+            let (leaves, squares) = occupancy;
+            return cheapest_level(depth, shape, |j| Some((leaves[j], squares[j])));
         }
-        // Occupied cells and the sum of squared counts of each level, kept as the counts
-        // grow: (n + 1)^2 - n^2 = 2 n + 1.
-        let (mut leaves, mut squares) = ([0u64; LEVELS], [0u64; LEVELS]);
+        self.count::<1, LEVELS>(binning, &mut occupancy);
+        let (leaves, squares) = occupancy;
+        let merged = 1..=MAX_COARSENING.min(depth - 1);
+        let cheapest_merged = merged.map(|j| shape.level_cost(j, leaves[j], squares[j])).fold(f64::INFINITY, f64::min);
+        if shape.cost_floor(0, leaves[1], binning.coords.len() as u64) > cheapest_merged {
+            return cheapest_level(depth, shape, |j| (j > 0).then(|| (leaves[j], squares[j])));
+        }
+        self.count::<0, 1>(binning, &mut occupancy);
+        cheapest_level(depth, shape, |j| Some((occupancy.0[j], occupancy.1[j])))
+    }
+
+    /// The levels from `FROM` to before `TO`: each one's occupied cells and the sum of its
+    /// squared counts, into `occupancy`. The levels are counted in one pass over the points,
+    /// so that their increments interleave: at the coarse levels consecutive points share a
+    /// cell, and each level's increments alone wait on one another through memory.
+    fn count<const FROM: usize, const TO: usize>(
+        &mut self,
+        binning: &Binning,
+        (leaves, squares): &mut ([u64; LEVELS], [u64; LEVELS]),
+    ) {
+        let dims: [[u32; 3]; LEVELS] = std::array::from_fn(|j| binning.dims.map(|d| d.div_ceil(1 << j)));
+        for j in FROM..TO {
+            resize_exact(&mut self.counts[j], dims[j].iter().map(|&d| d as usize).product(), 0);
+            self.counts[j].fill(0);
+        }
+        // The squares kept as the counts grow: (n + 1)^2 - n^2 = 2 n + 1.
         for c in &binning.coords {
-            for j in 0..LEVELS {
+            for j in FROM..TO {
                 let n = &mut self.counts[j][linear(dims[j], c.map(|v| v >> j))];
                 leaves[j] += (*n == 0) as u64;
                 squares[j] += 2 * *n as u64 + 1;
                 *n += 1;
             }
         }
-        cheapest_level(depth, |j| (leaves[j], squares[j]))
     }
 
     /// The cell heads: the part that follows space.
@@ -206,7 +232,7 @@ mod tests {
             state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             ((state >> 33) % below as u64) as u32
         };
-        let mut seen = [0usize; 3];
+        let mut seen = [0usize; LEVELS];
         for (n, dims) in [
             (0, [4, 4, 4]),
             (1, [1, 1, 1]),
@@ -218,7 +244,8 @@ mod tests {
             (10_000, [64, 64, 64]),
         ] {
             for clustered in [false, true] {
-                let mut binning = Binning { dims, ..Binning::default() };
+                // Leaves one cutoff wide: the merged ones take the boxes from 2 levels up.
+                let mut binning = Binning { dims, leaf_width: [2.5; 3], cutoff2: 6.25, ..Binning::default() };
                 binning.coords = (0..n)
                     .map(|_| {
                         let span = dims.map(|d| if clustered { d.div_ceil(5) } else { d });
@@ -227,13 +254,16 @@ mod tests {
                     .collect();
                 let mut morton = MortonSort::default();
                 morton.sort(&binning.coords, dims, false);
-                let want = morton.sparse_levels();
-                assert_eq!(
-                    Grid::default().sparse_levels(&binning),
-                    want,
-                    "{n} points in {dims:?}, clustered {clustered}"
-                );
-                seen[want] += 1;
+                for boxes in [false, true] {
+                    let shape = MergeShape::of(&binning, boxes);
+                    let want = morton.sparse_levels(&shape);
+                    assert_eq!(
+                        Grid::default().sparse_levels(&binning, &shape),
+                        want,
+                        "{n} points in {dims:?}, clustered {clustered}, boxes {boxes}"
+                    );
+                    seen[want] += 1;
+                }
             }
         }
         assert!(seen.iter().all(|&s| s > 0), "every level chosen at least once: {seen:?}");

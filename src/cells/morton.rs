@@ -2,8 +2,10 @@
 //! order insert the octree's nodes in depth-first order (nearby leaves sit nearby in memory) and
 //! meet the leaves already numbered in the order the search visits them.
 
-use crate::cells::octree::cube_depth;
+use crate::cells::octree::{cube_depth, skipped_share, BOXES_PAY};
+use crate::geometry::binning::Binning;
 use crate::memory::{resize_exact, vec_bytes};
+use crate::search::leaf_pairs::BOX_WIDTHS;
 use rayon::prelude::*;
 
 /// Bits per axis a `u64` key holds.
@@ -72,12 +74,85 @@ pub(crate) fn morton_coord(key: u64) -> [u32; 3] {
 /// most (a 2^7-leaf cube, 21 bits, takes 2).
 const DIGIT: u32 = 11;
 
-/// Most levels by which `sparse_levels` merges leaves (leaves of 4 cutoffs).
-pub(crate) const MAX_COARSENING: usize = 2;
+/// Most levels by which `sparse_levels` merges leaves (leaves of 8 cutoffs).
+pub(crate) const MAX_COARSENING: usize = 3;
+/// Most levels without the boxes (the dense grid's cells): leaves of 4 cutoffs. At 8 each
+/// point meets its 13 neighbours' points at 8 times the volume (the 10,000 gas on the grid,
+/// forced: 0.68 ms at 2 levels, 2.01 at 3; the 100,000 gas 7.59 and 9.69).
+pub(crate) const MAX_COARSENING_UNBOXED: usize = 2;
 /// The cost of an occupied leaf, in candidate tests: fitted to forced merges (one thread,
 /// 2026-12-16) of a 10,000 gas (best at 2 levels), the open floor of scripts/benchmarks.py
 /// (1 level: 0.47x the unmerged time) and dense liquids (none: 1 level costs 4x at 1,000).
 pub(crate) const LEAF_COST: f64 = 800.0;
+/// The cost of each point's test of its neighbours' boxes, in candidate tests, where the
+/// leaves take it (`leaf_against_boxes`): fitted to forced merges (one thread, 2026-12-24) of
+/// the 10,000 and 100,000 gases (best at 3 levels: 0.37 and 4.03 ms, against 0.44 and 5.15 at
+/// 2) and the open floor (best at 1 level, without the boxes: 3.20 ms, 3.54 at 3). Any value
+/// from 100 to 200 picks all three, and the dense liquids and the slab unmerged.
+const POINT_COST: f64 = 150.0;
+
+/// What a merge level's cost depends on beside its occupancy: the points, the width of the
+/// unmerged leaves in cutoffs (each level doubles it), and whether the leaves may take boxes
+/// (the octree's do, the dense grid's cells do not).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct MergeShape {
+    pub points: u64,
+    pub width: f64,
+    pub boxes: bool,
+}
+
+impl MergeShape {
+    /// The shape of `binning`'s unmerged leaves, for the octree (`boxes`) or the grid.
+    pub fn of(binning: &Binning, boxes: bool) -> MergeShape {
+        let cutoff = binning.squared_limit().sqrt();
+        let narrowest = binning.leaf_width.iter().fold(f64::INFINITY, |w, &l| w.min(l));
+        MergeShape { points: binning.coords.len() as u64, width: narrowest / cutoff, boxes }
+    }
+
+    /// The estimated cost of merge level `j`, of `leaves` occupied leaves whose occupancies'
+    /// squares sum to `squares`: `LEAF_COST` per leaf (its neighbour lookups) and its
+    /// candidates, about (0.5 + near) m^2 for a leaf of m points, half its own and near
+    /// neighbours' worth. Without the boxes the near neighbours are the 13, as full as the
+    /// leaf, and the gathering of them (14 m^2 in all, the fit of `LEAF_COST`).
+    /// Where the leaves keep boxes and are wide enough for the search to test each point
+    /// against them (the rules of `OctreeLeaves::bound_leaves` and `leaf_against_boxes`), a
+    /// point meets only the boxes within a cutoff: in a leaf w cutoffs wide of uniform points,
+    /// those across the 3 faces (1/w each), the 6 edges (pi/4 / w^2) and the 4 corners
+    /// (pi/6 / w^3) of the half stencil; then each point pays `POINT_COST` for the box test.
+    pub fn level_cost(&self, j: usize, leaves: u64, squares: u64) -> f64 {
+        let w = self.width * (1u64 << j) as f64;
+        let per_leaf = self.points as f64 / leaves.max(1) as f64;
+        let boxes = self.wide(w) && skipped_share(w, per_leaf) >= BOXES_PAY;
+        self.cost_of(w, boxes, leaves, squares)
+    }
+
+    /// A floor of `level_cost(j, ..)` for at least `leaves` leaves and `squares` squares: the
+    /// lower of its costs with and without the boxes (each grows with both counts).
+    pub fn cost_floor(&self, j: usize, leaves: u64, squares: u64) -> f64 {
+        let w = self.width * (1u64 << j) as f64;
+        let without = self.cost_of(w, false, leaves, squares);
+        if self.wide(w) {
+            without.min(self.cost_of(w, true, leaves, squares))
+        } else {
+            without
+        }
+    }
+
+    /// Whether leaves `w` cutoffs wide may take the boxes.
+    fn wide(&self, w: f64) -> bool {
+        self.boxes && w >= BOX_WIDTHS
+    }
+
+    fn cost_of(&self, w: f64, boxes: bool, leaves: u64, squares: u64) -> f64 {
+        use std::f64::consts::PI;
+        let (near, per_point) = if boxes {
+            (3.0 / w + 6.0 * (PI / 4.0) / (w * w) + 4.0 * (PI / 6.0) / (w * w * w), POINT_COST)
+        } else {
+            (13.5, 0.0)
+        };
+        LEAF_COST * leaves as f64 + (0.5 + near) * squares as f64 + per_point * self.points as f64
+    }
+}
 
 /// Below this many points a comparison sort beats the passes over 2^11 counters.
 const SMALL: usize = 2048;
@@ -108,14 +183,20 @@ pub(crate) fn owned_first(run: &mut [u32], owned: u32, spare: &mut Vec<u32>) {
     run[next..].copy_from_slice(spare);
 }
 
-/// The merge level of least estimated cost ([`MortonSort::sparse_levels`]) for a cube of
+/// The merge level of least estimated cost ([`MergeShape::level_cost`]) for a cube of
 /// `depth` levels, from each level j's occupied leaves and sum of squared occupancies,
-/// `occupancy(j)`, asked for j = 0, 1, 2 in turn.
-pub(crate) fn cheapest_level(depth: usize, mut occupancy: impl FnMut(usize) -> (u64, u64)) -> usize {
+/// `occupancy(j)`, asked for j = 0, 1, ... in turn; the lower level where two cost the same.
+/// A level not counted (None) is known to cost more than another.
+pub(crate) fn cheapest_level(
+    depth: usize,
+    shape: &MergeShape,
+    mut occupancy: impl FnMut(usize) -> Option<(u64, u64)>,
+) -> usize {
     let mut best = (f64::INFINITY, 0);
-    for j in 0..=MAX_COARSENING.min(depth - 1) {
-        let (leaves, squares) = occupancy(j);
-        let cost = LEAF_COST * leaves as f64 + 14.0 * squares as f64;
+    let most = if shape.boxes { MAX_COARSENING } else { MAX_COARSENING_UNBOXED };
+    for j in 0..=most.min(depth - 1) {
+        let Some((leaves, squares)) = occupancy(j) else { continue };
+        let cost = shape.level_cost(j, leaves, squares);
         if cost < best.0 {
             best = (cost, j);
         }
@@ -384,16 +465,15 @@ impl MortonSort {
     /// How many levels to merge the leaves by (0 to `MAX_COARSENING`) so that sparse leaves
     /// become fuller ones: a leaf of 2^j leaves per side still meets every pair within the
     /// cutoff among its 26 neighbours, and the search visits 8^j times fewer leaves for more
-    /// candidates per point. The estimated cost of level j is `LEAF_COST` per occupied leaf
-    /// (its 13 neighbour lookups and the gathering of its candidates) plus one per candidate,
-    /// about 14 n^2 for a leaf of n points if its neighbours are as full. In a dense liquid
-    /// (13 points per leaf) the candidates rule and j is 0; in a gas of 0.08 points per leaf
-    /// the lookups do.
-    pub fn sparse_levels(&self) -> usize {
+    /// candidates per point. The estimated cost of level j ([`MergeShape::level_cost`]) is
+    /// `LEAF_COST` per occupied leaf (its 13 neighbour lookups and the gathering of its
+    /// candidates) plus one per candidate. In a dense liquid (13 points per leaf) the
+    /// candidates rule and j is 0; in a gas of 0.08 points per leaf the lookups do.
+    pub fn sparse_levels(&self, shape: &MergeShape) -> usize {
         if self.shift > 0 || self.keys.is_empty() {
             return 0;
         }
-        cheapest_level(self.depth, |j| {
+        cheapest_level(self.depth, shape, |j| {
             // Without a branch: where leaves hold a few points each, whether the next key
             // starts a leaf is a coin toss. A run's k-th point adds 2 k - 1 to its square.
             let (mut leaves, mut squares, mut run) = (0u64, 0u64, 0u64);
@@ -406,7 +486,7 @@ impl MortonSort {
                 squares += 2 * run - 1;
                 previous = cell;
             }
-            (leaves, squares)
+            Some((leaves, squares))
         })
     }
 

@@ -337,14 +337,14 @@ impl ParentNodes {
 
 /// The share of a leaf's half-stencil neighbours its box must skip for the boxes to be kept
 /// ([`OctreeLeaves::bound_leaves`]).
-const BOXES_PAY: f64 = 0.25;
+pub(crate) const BOXES_PAY: f64 = 0.25;
 
 /// The share of the 13 half-stencil neighbours (3 across a face, 6 across an edge, 4 across a
 /// corner) whose box lies beyond the cutoff of a leaf's, for leaves `width` cutoffs wide
 /// holding `points` points spread uniformly: a neighbour across j faces is skipped when no
 /// point lies within the cutoff of all j faces, each point missing them with probability
 /// 1 - width^-j.
-fn skipped_share(width: f64, points: f64) -> f64 {
+pub(crate) fn skipped_share(width: f64, points: f64) -> f64 {
     if width <= 1.0 {
         return 0.0;
     }

@@ -428,7 +428,7 @@ fn search_leaves_with<const REACH: bool, const GEOMETRY: bool, L: LeafSet, S: Pa
 /// Leaves this many cutoffs wide, or wider, test each point against their neighbours' boxes
 /// first (`leaf_against_boxes`). At one cutoff the sphere of a point meets most of the 13 boxes,
 /// and the box tests only add to the work.
-const BOX_WIDTHS: f64 = 2.0;
+pub(crate) const BOX_WIDTHS: f64 = 2.0;
 
 /// The leaf `a` = (its sorted points, the end of its owned ones) against its neighbours, given
 /// with their `boxes`: each point is tested against the boxes first ([`NeighborBoxes::near`]),
