@@ -45,7 +45,7 @@
 //!
 //! | paper | step | where |
 //! |---|---|---|
-//! | Algorithm 1 | (1) cover the points with a cube of 2^n leaves of side r_e | `Binning::prepare` (leaf side, leaf coordinates), `Octree::reset` (the cube); where leaves would hold too few points, `MortonSort::sparse_levels` and `Binning::coarsen` take r_e = 2 or 4 cutoffs |
+//! | Algorithm 1 | (1) cover the points with a cube of 2^n leaves of side r_e | `Binning::prepare` (leaf side, leaf coordinates), `Octree::reset` (the cube); where leaves would hold too few points, `MortonSort::sparse_levels` and `Binning::coarsen` take r_e = 2, 4 or 8 cutoffs |
 //! | Algorithm 1 | (2) for each particle i | `search_per_particle` (literal form); `OctreeLeaves::build` (all points, then leaf pairs) |
 //! | Algorithm 1 | (3) walk from the root, creating the leaf and the missing nodes | `Octree::insert`, over the points in Morton order (`MortonSort::sort`): nodes come out depth first |
 //! | Algorithm 1 | (4) test the points of i's leaf and its adjacent leaves | `search_per_particle` (chains, 26 neighbours); `search_leaves` (leaf against its half stencil) |

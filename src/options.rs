@@ -24,8 +24,8 @@ pub enum Algorithm {
     ///    system: the grid's flat indexing is the cheapest neighbour finding, and its 4-byte
     ///    cells take at most 32 bytes per point, less than the search's sorted copy of the
     ///    points; measured in docs/benchmarks.md: a droplet of 84 cells per point, 19 ms on the
-    ///    grid against 10 on the octree), unless the leaves merged by two levels (a gas: leaves
-    ///    4 cutoffs wide, where the octree's leaf boxes skip most neighbours; measured with
+    ///    grid against 10 on the octree), unless the leaves merged by two levels or more (a gas: leaves
+    ///    4 or 8 cutoffs wide, where the octree's leaf boxes skip most neighbours; measured with
     ///    scripts/quick_ratios.py: a 100,000 gas, 28.5 ms on the octree against 35.3 on the
     ///    grid; the open floor, merged by one level, 15.0 against 14.0);
     /// 3. OCTREE otherwise (sparse, clustered or huge boxes: memory follows the points).
