@@ -2,7 +2,7 @@
 //! order insert the octree's nodes in depth-first order (nearby leaves sit nearby in memory) and
 //! meet the leaves already numbered in the order the search visits them.
 
-use crate::cells::octree::{cube_depth, skipped_share, BOXES_PAY};
+use crate::cells::octree::{boxes_pay, cube_depth};
 use crate::geometry::binning::Binning;
 use crate::memory::{resize_exact, vec_bytes};
 use crate::search::leaf_pairs::BOX_WIDTHS;
@@ -104,9 +104,7 @@ pub(crate) struct MergeShape {
 impl MergeShape {
     /// The shape of `binning`'s unmerged leaves, for the octree (`boxes`) or the grid.
     pub fn of(binning: &Binning, boxes: bool) -> MergeShape {
-        let cutoff = binning.squared_limit().sqrt();
-        let narrowest = binning.leaf_width.iter().fold(f64::INFINITY, |w, &l| w.min(l));
-        MergeShape { points: binning.coords.len() as u64, width: narrowest / cutoff, boxes }
+        MergeShape { points: binning.coords.len() as u64, width: binning.narrowest_leaf(), boxes }
     }
 
     /// The estimated cost of merge level `j`, of `leaves` occupied leaves whose occupancies'
@@ -122,7 +120,7 @@ impl MergeShape {
     pub fn level_cost(&self, j: usize, leaves: u64, squares: u64) -> f64 {
         let w = self.width * (1u64 << j) as f64;
         let per_leaf = self.points as f64 / leaves.max(1) as f64;
-        let boxes = self.wide(w) && skipped_share(w, per_leaf) >= BOXES_PAY;
+        let boxes = self.wide(w) && boxes_pay(w, per_leaf);
         self.cost_of(w, boxes, leaves, squares)
     }
 

@@ -337,19 +337,25 @@ impl ParentNodes {
 
 /// The share of a leaf's half-stencil neighbours its box must skip for the boxes to be kept
 /// ([`OctreeLeaves::bound_leaves`]).
-pub(crate) const BOXES_PAY: f64 = 0.25;
+const BOXES_PAY: f64 = 0.25;
 
 /// The share of the 13 half-stencil neighbours (3 across a face, 6 across an edge, 4 across a
 /// corner) whose box lies beyond the cutoff of a leaf's, for leaves `width` cutoffs wide
 /// holding `points` points spread uniformly: a neighbour across j faces is skipped when no
 /// point lies within the cutoff of all j faces, each point missing them with probability
 /// 1 - width^-j.
-pub(crate) fn skipped_share(width: f64, points: f64) -> f64 {
+fn skipped_share(width: f64, points: f64) -> f64 {
     if width <= 1.0 {
         return 0.0;
     }
     let missed = |faces: i32| (1.0 - width.powi(-faces)).powf(points);
     (3.0 * missed(1) + 6.0 * missed(2) + 4.0 * missed(3)) / 13.0
+}
+
+/// Whether leaves `width` cutoffs wide holding `points` points each keep their boxes
+/// ([`OctreeLeaves::bound_leaves`]; the merge's cost asks it of each level).
+pub(crate) fn boxes_pay(width: f64, points: f64) -> bool {
+    skipped_share(width, points) >= BOXES_PAY
 }
 
 /// The octree with points sorted by leaf in Morton order, for the leaf-pair traversal.
@@ -442,9 +448,7 @@ impl OctreeLeaves {
     fn bound_leaves(&mut self, binning: &Binning) {
         let leaves = self.sorted.start.len() - 1;
         let per_leaf = self.sorted.order.len() as f64 / leaves.max(1) as f64;
-        let cutoff = binning.squared_limit().sqrt();
-        let width = binning.leaf_width.iter().fold(f64::INFINITY, |w, &l| w.min(l)) / cutoff;
-        if skipped_share(width, per_leaf) >= BOXES_PAY {
+        if boxes_pay(binning.narrowest_leaf(), per_leaf) {
             self.sorted.bound_leaves(binning, |leaf| (self.leaf_coord[leaf], 1));
         } else {
             self.sorted.unbound_leaves();

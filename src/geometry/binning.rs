@@ -241,6 +241,11 @@ impl Binning {
         self.leaf_width = self.leaf_width.map(|w| w * (1u64 << levels) as f64);
     }
 
+    /// The width of the narrowest axis of the leaves, in cutoffs.
+    pub fn narrowest_leaf(&self) -> f64 {
+        self.leaf_width.iter().fold(f64::INFINITY, |w, &l| w.min(l)) / self.squared_limit().sqrt()
+    }
+
     pub fn basis(&self) -> &Basis {
         self.basis.as_ref().expect("prepare succeeded")
     }
