@@ -90,7 +90,8 @@ pub(crate) struct Binning {
     pub reach: [i32; 3],
     /// Positions with whole cell vectors removed on periodic axes: x' = x - image . rows.
     pub wrapped: Vec<[f64; 3]>,
-    /// The whole cell vectors removed from each point; empty when no axis is periodic.
+    /// The whole cell vectors removed from each point; empty when no axis is periodic or no
+    /// point lay outside the box (then every image is zero, and no pair's shift reads it).
     pub image: Vec<[i32; 3]>,
     /// Leaf coordinates of each point.
     pub coords: Vec<[u32; 3]>,
@@ -174,16 +175,19 @@ impl Binning {
         resize_exact(&mut self.coords, n, [0; 3]);
         resize_exact(&mut self.image, if any_periodic { n } else { 0 }, [0; 3]);
         let leaf_of = |p: &[f64; 3]| bin_point(p, &basis, dims, lowest, leaf_side);
+        // Whether any point was wrapped, besides the columns.
         let fill = |points: &[[f64; 3]], wrapped: &mut [[f64; 3]], coords: &mut [[u32; 3]], image: &mut [[i32; 3]]| {
+            let mut any = 0;
             for (k, p) in points.iter().enumerate() {
                 let (x, c, i) = leaf_of(p)?;
                 wrapped[k] = x;
                 coords[k] = c;
                 if !image.is_empty() {
                     image[k] = i;
+                    any |= i[0] | i[1] | i[2];
                 }
             }
-            Ok::<(), f64>(())
+            Ok::<bool, f64>(any != 0)
         };
         let outcome = if parallel && n >= 4 * PARALLEL_CHUNK {
             // Chunks of points on the threads of the current pool.
@@ -197,10 +201,14 @@ impl Binning {
                 .zip(self.wrapped.par_chunks_mut(PARALLEL_CHUNK))
                 .zip(self.coords.par_chunks_mut(PARALLEL_CHUNK))
                 .zip(image.par_iter_mut())
-                .try_for_each(|(((p, w), c), i)| fill(p, w, c, i))
+                .map(|(((p, w), c), i)| fill(p, w, c, i))
+                .try_reduce(|| false, |a, b| Ok(a | b))
         } else {
             fill(points, &mut self.wrapped, &mut self.coords, &mut self.image)
         };
+        if outcome == Ok(false) {
+            self.image.clear();
+        }
         if outcome.is_err() {
             // The first failing point of the whole input, whichever chunk failed first.
             let (index, images) =
