@@ -298,6 +298,12 @@ impl SortedPoints {
         [self.x[s], self.y[s], self.z[s]]
     }
 
+    /// The image of sorted slot `s` (zero where there are none).
+    #[inline(always)]
+    pub fn image(&self, s: usize) -> [i32; 3] {
+        self.image.get(s).copied().unwrap_or([0; 3])
+    }
+
     /// Bytes of the per-point arrays (the `start` array is counted with the cells).
     pub fn point_bytes(&self) -> usize {
         vec_bytes(&self.order)

@@ -265,6 +265,12 @@ impl Binning {
         squared_limit(self.cutoff2, self.inclusive)
     }
 
+    /// The image of point `i` (zero where there are none).
+    #[inline(always)]
+    pub fn image(&self, i: usize) -> [i32; 3] {
+        self.image.get(i).copied().unwrap_or([0; 3])
+    }
+
     /// Whether a squared distance passes the cutoff test.
     #[inline(always)]
     pub fn accepts(&self, d2: f64) -> bool {

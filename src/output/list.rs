@@ -4,7 +4,7 @@ use crate::error::Error;
 use crate::memory::vec_bytes;
 use crate::options::{Algorithm, Layout, Options};
 use crate::output::layout::SortScratch;
-use crate::search::{each_sorted_pair, HitRows, PairSink};
+use crate::search::{each_sorted_pair, HitRows, PairSink, SpareRows};
 use std::ops::ControlFlow;
 
 /// One pair as handed to a visitor: r_ij = x_j - x_i + shift . box is `vector`.
@@ -154,6 +154,12 @@ impl PairBuffers {
         }
         self.room = self.capacity().min(limit);
         true
+    }
+
+    /// Rows pairs take in this list: one, or two in a full list.
+    #[inline(always)]
+    fn rows_of(&self, pairs: usize) -> usize {
+        pairs << self.wanted.full as usize
     }
 
     /// Rows held.
@@ -400,6 +406,31 @@ impl PairSink for PairBuffers {
             }
         }
         ControlFlow::Continue(())
+    }
+
+    #[inline(always)]
+    fn spare_rows(&mut self, rows: usize) -> Option<SpareRows> {
+        let w = self.wanted;
+        if w.distances || w.vectors || self.rows_of(rows) > self.room - self.pairs.len() {
+            return None;
+        }
+        let shifts = if w.shifts { self.shifts.spare_capacity_mut().as_mut_ptr().cast() } else { std::ptr::null_mut() };
+        Some(SpareRows { pairs: self.pairs.spare_capacity_mut().as_mut_ptr().cast(), shifts, full: w.full })
+    }
+
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    fn added_rows(&mut self, rows: usize) {
+        let (len, rows) = (self.pairs.len(), self.rows_of(rows));
+        debug_assert!(len + rows <= self.room);
+        // SAFETY: the search wrote rows len..len + rows of every wanted column (`spare_rows`
+        // made room for them below `room`, within each wanted column's capacity).
+        unsafe {
+            self.pairs.set_len(len + rows);
+            if self.wanted.shifts {
+                self.shifts.set_len(len + rows);
+            }
+        }
     }
 }
 

@@ -6,7 +6,7 @@
 use crate::cutoffs::{CutoffRule, SortedCutoffs};
 use crate::options::Options;
 use crate::output::ghosts::ghost_is_above;
-use crate::search::{each_sorted_pair, owned_points, HitRows, PairSink};
+use crate::search::{each_sorted_pair, owned_points, HitRows, PairSink, SpareRows};
 use std::ops::ControlFlow;
 
 /// The rules of one call: the ghost boundary the leaf loop also takes, `newton`, and the
@@ -89,6 +89,19 @@ impl<S: PairSink> PairSink for RuleSink<'_, '_, S> {
             return self.inner.sorted_rows(si, i, rows);
         }
         each_sorted_pair(self, si, i, rows)
+    }
+
+    #[inline(always)]
+    fn spare_rows(&mut self, rows: usize) -> Option<SpareRows> {
+        if self.rule.cutoffs.is_none() && self.rule.owned == u32::MAX {
+            return self.inner.spare_rows(rows);
+        }
+        None
+    }
+
+    #[inline(always)]
+    fn added_rows(&mut self, rows: usize) {
+        self.inner.added_rows(rows);
     }
 }
 

@@ -30,7 +30,7 @@ pub(crate) fn search_all_pairs<S: PairSink>(binning: &Binning, sink: &mut S) -> 
                         let r = pair_vector(xi, binning.wrapped[j], v);
                         let d2 = norm2(r);
                         if binning.accepts(d2) {
-                            sink.pair(i as u32, j as u32, input_shift(&binning.image, i, j, s), r, d2)?;
+                            sink.pair(i as u32, j as u32, input_shift(s, binning.image(i), binning.image(j)), r, d2)?;
                         }
                     }
                 }

@@ -31,6 +31,8 @@ pub(crate) struct Neighborhood {
     x: Vec<f64>,
     y: Vec<f64>,
     z: Vec<f64>,
+    /// Each candidate's sorted slot, with `BLOCK` entries past the last candidate: a block's
+    /// hits read them from one array of `BLOCK`, without a bound check each.
     slot: Vec<u32>,
     /// The candidates' reach radii, when the points have them (leaves at several levels).
     rho: Vec<f64>,
@@ -119,8 +121,10 @@ impl Neighborhood {
             for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.vx, &mut self.vy, &mut self.vz] {
                 v.resize(size, 0.0);
             }
-            self.slot.resize(size, 0);
             self.shift.resize(size, [0; 3]);
+        }
+        if self.slot.len() < count + BLOCK {
+            self.slot.resize(count + BLOCK, 0);
         }
         if reach && self.rho.len() < size {
             self.rho.resize(size, 0.0);
@@ -545,7 +549,7 @@ fn point_against_slots<const SHIFTED: bool, const GEOMETRY: bool, S: PairSink>(
         let hits = block_mask(simd, xi, columns, through, Limit::All(limit)) & (u64::MAX >> (BLOCK - len));
         if hits != 0 {
             let vector = |k: usize| slot_vector::<SHIFTED>(sorted, xi, start + k, v);
-            hand_hits::<GEOMETRY, S>(sorted, si, hits, rows, sink, |k| (start + k, shift), vector)?;
+            hand_hits::<GEOMETRY, S>(sorted, si, hits, Candidates::Slots(start, shift), rows, sink, vector)?;
         }
         start += len;
     }
@@ -574,7 +578,7 @@ fn point_against_lanes<const N: usize, const SHIFTED: bool, const GEOMETRY: bool
     let hits = block_mask(simd, xi, columns, through, Limit::All(limit)) & !(u64::MAX << run.len());
     if hits != 0 {
         let vector = |k: usize| slot_vector::<SHIFTED>(sorted, xi, start + k, v);
-        hand_hits::<GEOMETRY, S>(sorted, si, hits, rows, sink, |k| (start + k, shift), vector)?;
+        hand_hits::<GEOMETRY, S>(sorted, si, hits, Candidates::Slots(start, shift), rows, sink, vector)?;
     }
     ControlFlow::Continue(())
 }
@@ -591,27 +595,71 @@ fn slot_vector<const SHIFTED: bool>(sorted: &SortedPoints, xi: [f64; 3], m: usiz
     }
 }
 
-/// The accepted candidates of one block (`hits`, bit k for candidate k) into `rows`, then to
-/// the sink at once: `candidate(k)` gives candidate k's sorted slot and leaf-level shift,
-/// `vector(k)` its pair vector (with `GEOMETRY`), by the operations of the lanes: the same bits.
+/// Where a block's candidates lie: gathered in the neighbourhood from `start`, or sorted slots
+/// from `start` seen through one leaf-level shift.
+#[derive(Clone, Copy)]
+enum Candidates<'a> {
+    /// The neighbourhood, the block's first candidate, and whether the block's candidates
+    /// are the shifted ones.
+    Gathered(&'a Neighborhood, usize, bool),
+    Slots(usize, [i32; 3]),
+}
+
+/// The accepted candidates of one block (`hits`, bit k for candidate k) to the sink at once:
+/// each one's sorted slot, original index and input shift, and with `GEOMETRY` its pair vector
+/// `vector(k)`, by the operations of the lanes: the same bits. Without geometry, gathered
+/// candidates (a dense search's, a pair every few tests) are written straight into the sink's
+/// list where it takes them so ([`PairSink::spare_rows`]); otherwise they go through `rows`.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn hand_hits<const GEOMETRY: bool, S: PairSink>(
     sorted: &SortedPoints,
     si: usize,
-    mut hits: u64,
+    hits: u64,
+    candidates: Candidates,
     rows: &mut HitRows,
     sink: &mut S,
-    candidate: impl Fn(usize) -> (usize, [i32; 3]),
     vector: impl Fn(usize) -> [f64; 3],
 ) -> ControlFlow<()> {
-    let mut n = 0;
-    while hits != 0 {
-        let k = hits.trailing_zeros() as usize;
-        hits &= hits - 1;
-        let (sj, shift) = candidate(k);
-        rows.slot[n] = sj as u32;
-        rows.j[n] = sorted.order[sj];
-        rows.shift[n] = input_shift(&sorted.image, si, sj, shift);
+    let i = sorted.order[si];
+    let image_i = sorted.image(si);
+    if let (false, Candidates::Gathered(c, start, shifted)) = (GEOMETRY, candidates) {
+        let count = hits.count_ones() as usize;
+        if let Some(spare) = sink.spare_rows(count) {
+            let slots = block_of(&c.slot, start);
+            let (mut bits, mut n) = (hits, 0);
+            while bits != 0 {
+                let k = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let sj = slots[k] as usize;
+                let shift = if shifted { c.shift[start + k - c.shifted] } else { [0; 3] };
+                let s = input_shift(shift, image_i, sorted.image(sj));
+                // SAFETY: n < count, the pairs `spare_rows` made room for.
+                #[allow(unsafe_code)]
+                unsafe {
+                    spare.write(n, i, sorted.order[sj], s)
+                };
+                n += 1;
+            }
+            sink.added_rows(count);
+            return ControlFlow::Continue(());
+        }
+    }
+    let (mut bits, mut n) = (hits, 0);
+    while bits != 0 {
+        let k = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        (rows.slot[n], rows.j[n], rows.shift[n]) = match candidates {
+            Candidates::Gathered(c, start, shifted) => {
+                let sj = c.slot[start + k];
+                let shift = if shifted { c.shift[start + k - c.shifted] } else { [0; 3] };
+                (sj, sorted.order[sj as usize], input_shift(shift, image_i, sorted.image(sj as usize)))
+            }
+            Candidates::Slots(start, shift) => {
+                let sj = start + k;
+                (sj as u32, sorted.order[sj], input_shift(shift, image_i, sorted.image(sj)))
+            }
+        };
         if GEOMETRY {
             let r = vector(k);
             (rows.vector[n], rows.d2[n]) = (r, norm2(r));
@@ -619,7 +667,14 @@ fn hand_hits<const GEOMETRY: bool, S: PairSink>(
         n += 1;
     }
     rows.len = n;
-    sink.sorted_rows(si as u32, sorted.order[si], rows)
+    sink.sorted_rows(si as u32, i, rows)
+}
+
+/// The `BLOCK` entries of a gathered column from `start` (the columns hold `BLOCK` past the
+/// last candidate).
+#[inline(always)]
+fn block_of<T>(column: &[T], start: usize) -> &[T; BLOCK] {
+    <&[T; BLOCK]>::try_from(&column[start..start + BLOCK]).expect("BLOCK entries past every candidate")
 }
 
 /// Most distance tests (points times candidates) of a leaf tested without gathering its
@@ -662,7 +717,7 @@ fn direct_leaf<const REACH: bool, const GEOMETRY: bool, S: PairSink>(
                 if within {
                     rows.slot[n] = sj as u32;
                     rows.j[n] = sorted.order[sj];
-                    rows.shift[n] = input_shift(&sorted.image, si, sj, shift);
+                    rows.shift[n] = input_shift(shift, sorted.image(si), sorted.image(sj));
                     if GEOMETRY {
                         (rows.vector[n], rows.d2[n]) = (r, d2);
                     }
@@ -789,11 +844,8 @@ fn point_against_run<const SHIFTED: bool, const REACH: bool, const GEOMETRY: boo
         };
         let hits = block_mask(simd, xi, columns, v, limit) & (u64::MAX >> (BLOCK - len));
         if hits != 0 {
-            let candidate = |k: usize| {
-                let m = start + k;
-                (c.slot[m] as usize, if SHIFTED { c.shift[m - c.shifted] } else { [0; 3] })
-            };
-            hand_hits::<GEOMETRY, S>(sorted, si, hits, rows, sink, candidate, |k| vector(start + k))?;
+            let candidates = Candidates::Gathered(c, start, SHIFTED);
+            hand_hits::<GEOMETRY, S>(sorted, si, hits, candidates, rows, sink, |k| vector(start + k))?;
         }
         start += len;
     }

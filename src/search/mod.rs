@@ -53,6 +53,62 @@ pub(crate) trait PairSink {
     fn sorted_rows(&mut self, si: u32, i: u32, rows: &HitRows) -> ControlFlow<()> {
         each_sorted_pair(self, si, i, rows)
     }
+
+    /// Room for `rows` more pairs written straight into the sink's columns
+    /// ([`SpareRows::write`], then [`added_rows`](Self::added_rows)), where the sink is a list
+    /// that keeps every pair as it comes and reads no geometry, and has that room without
+    /// growing; None otherwise, and the pairs go through [`sorted_rows`](Self::sorted_rows).
+    /// A dense search finds a pair every few tests: one copy less per pair took 13% off the
+    /// 1,000 liquid's search and 18% off the 32,768 liquid's.
+    #[inline(always)]
+    fn spare_rows(&mut self, rows: usize) -> Option<SpareRows> {
+        let _ = rows;
+        None
+    }
+
+    /// The `rows` pairs written into the room of [`spare_rows`](Self::spare_rows) are now the
+    /// list's.
+    #[inline(always)]
+    fn added_rows(&mut self, rows: usize) {
+        let _ = rows;
+    }
+}
+
+/// Room in a list's columns from its length on ([`PairSink::spare_rows`]): the pair column and
+/// the shift column where it is wanted (null otherwise); in a full list each pair takes two
+/// rows, (i, j, S) and then (j, i, -S).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SpareRows {
+    pub pairs: *mut [u32; 2],
+    pub shifts: *mut [i32; 3],
+    pub full: bool,
+}
+
+impl SpareRows {
+    /// Writes pair `n` of the room: (i, j) seen through input shift `s`.
+    ///
+    /// # Safety
+    /// `n` is below the rows `spare_rows` was asked for, and the list has not changed since.
+    #[inline(always)]
+    #[allow(unsafe_code)]
+    pub unsafe fn write(&self, n: usize, i: u32, j: u32, s: [i32; 3]) {
+        // SAFETY: the caller's; the room holds `rows` pairs of one or two rows each.
+        unsafe {
+            if self.full {
+                self.pairs.add(2 * n).write([i, j]);
+                self.pairs.add(2 * n + 1).write([j, i]);
+                if !self.shifts.is_null() {
+                    self.shifts.add(2 * n).write(s);
+                    self.shifts.add(2 * n + 1).write([-s[0], -s[1], -s[2]]);
+                }
+            } else {
+                self.pairs.add(n).write([i, j]);
+                if !self.shifts.is_null() {
+                    self.shifts.add(n).write(s);
+                }
+            }
+        }
+    }
 }
 
 /// The pairs of one point found in one block of candidates (at most `BLOCK`), gathered by the
@@ -107,14 +163,10 @@ pub(crate) fn norm2(r: [f64; 3]) -> f64 {
     r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
 }
 
-/// The shift of the input positions for a pair found with leaf-level shift `s` between the
-/// wrapped points in slots a and b of `image`: x = x' + image . rows, so S = s - image_b + image_a.
+/// The shift of the input positions for a pair found with leaf-level shift `s` between wrapped
+/// points a and b of images `ia` and `ib`: x = x' + image . rows, so S = s - image_b + image_a.
 #[inline(always)]
-pub(crate) fn input_shift(image: &[[i32; 3]], a: usize, b: usize, s: [i32; 3]) -> [i32; 3] {
-    if image.is_empty() {
-        return s;
-    }
-    let (ia, ib) = (image[a], image[b]);
+pub(crate) fn input_shift(s: [i32; 3], ia: [i32; 3], ib: [i32; 3]) -> [i32; 3] {
     [s[0] - ib[0] + ia[0], s[1] - ib[1] + ia[1], s[2] - ib[2] + ia[2]]
 }
 

@@ -64,7 +64,7 @@ fn visit<S: PairSink>(
 ) -> ControlFlow<()> {
     let d2 = norm2(r);
     if binning.accepts(d2) {
-        sink.pair(i as u32, j as u32, input_shift(&binning.image, i, j, shift), r, d2)
+        sink.pair(i as u32, j as u32, input_shift(shift, binning.image(i), binning.image(j)), r, d2)
     } else {
         ControlFlow::Continue(())
     }
