@@ -12,7 +12,7 @@ use crate::geometry::simulation_box::Basis;
 use crate::memory::vec_bytes;
 use crate::search::lanes::{block_mask, Limit, Shift, Simd, LANES};
 use crate::search::near_boxes::{NeighborBoxes, MAX_BOXES};
-use crate::search::{input_shift, norm2, pair_vector, HitRows, PairSink, BLOCK};
+use crate::search::{input_shift, norm2, pair_vector, HitRows, PairSink, SpareRows, BLOCK};
 use std::ops::{ControlFlow, Range};
 
 /// The points of a leaf and of its half-stencil neighbours gathered in one contiguous run:
@@ -627,19 +627,12 @@ fn hand_hits<const GEOMETRY: bool, S: PairSink>(
         let count = hits.count_ones() as usize;
         if let Some(spare) = sink.spare_rows(count) {
             let slots = block_of(&c.slot, start);
-            let (mut bits, mut n) = (hits, 0);
-            while bits != 0 {
-                let k = bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                let sj = slots[k] as usize;
-                let shift = if shifted { c.shift[start + k - c.shifted] } else { [0; 3] };
-                let s = input_shift(shift, image_i, sorted.image(sj));
-                // SAFETY: n < count, the pairs `spare_rows` made room for.
-                #[allow(unsafe_code)]
-                unsafe {
-                    spare.write(n, i, sorted.order[sj], s)
-                };
-                n += 1;
+            let shifts = if shifted { &c.shift[start - c.shifted..] } else { &[] };
+            match (shifted, sorted.image.is_empty()) {
+                (false, true) => write_hits::<false, false>(sorted, slots, shifts, hits, (i, image_i), spare),
+                (false, false) => write_hits::<false, true>(sorted, slots, shifts, hits, (i, image_i), spare),
+                (true, true) => write_hits::<true, false>(sorted, slots, shifts, hits, (i, image_i), spare),
+                (true, false) => write_hits::<true, true>(sorted, slots, shifts, hits, (i, image_i), spare),
             }
             sink.added_rows(count);
             return ControlFlow::Continue(());
@@ -668,6 +661,37 @@ fn hand_hits<const GEOMETRY: bool, S: PairSink>(
     }
     rows.len = n;
     sink.sorted_rows(si as u32, i, rows)
+}
+
+/// The pairs of point `i` (image `image_i`) and the gathered candidates `hits` of a block, whose
+/// sorted slots are `slots` and, where `SHIFTED`, leaf-level shifts `shifts`, written into
+/// `spare` in order. The slots index the sorted columns (they were gathered from the leaves'
+/// ranges), so they are read without a bound check: this loop runs once per pair found.
+#[inline(always)]
+#[allow(unsafe_code)]
+fn write_hits<const SHIFTED: bool, const IMAGES: bool>(
+    sorted: &SortedPoints,
+    slots: &[u32; BLOCK],
+    shifts: &[[i32; 3]],
+    hits: u64,
+    (i, image_i): (u32, [i32; 3]),
+    spare: SpareRows,
+) {
+    let (order, image) = (sorted.order.as_ptr(), sorted.image.as_ptr());
+    let (mut bits, mut n) = (hits, 0);
+    while bits != 0 {
+        let k = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        let sj = slots[k] as usize;
+        debug_assert!(sj < sorted.order.len() && (!IMAGES || sj < sorted.image.len()));
+        let shift = if SHIFTED { shifts[k] } else { [0; 3] };
+        // SAFETY: sj is a sorted slot (above); n < the pairs `spare_rows` made room for.
+        unsafe {
+            let image_j = if IMAGES { *image.add(sj) } else { [0; 3] };
+            spare.write(n, i, *order.add(sj), input_shift(shift, image_i, image_j));
+        }
+        n += 1;
+    }
 }
 
 /// The `BLOCK` entries of a gathered column from `start` (the columns hold `BLOCK` past the
