@@ -21,7 +21,7 @@ PHASES = [
      ("OctreeLeaves::build", "Octree::insert", "renumber", "SortedPoints::sort", "SortedPoints::gather", "Octree::reset",
       "MortonSort", "DirectSearch::prepare")),
     ("neighbour leaves: Algorithm 2, root lookups across periodic faces",
-     ("neighbor_slot", "for_each_half_neighbor", "Octree::find", "adjacent", "offset_leaf")),
+     ("neighbor_slot", "for_each_half_neighbor", "half_neighbors", "Octree::find", "adjacent", "offset_leaf")),
     ("gathering each leaf's candidates", ("Neighborhood::extend", "memmove", "memcpy")),
     ("leaf loop: distance tests, accepted-pair masks, output", ("search_leaves",)),
 ]
@@ -68,8 +68,8 @@ def floor_section(timing):
         f"the pairs to a closure that keeps nothing, it spends {visitor_ns / test_ns:.1f}x what its tests alone "
         f"would cost, so most of the time goes to the work around the tests (per point and per leaf: gathering "
         f"the runs, the masks, the accepted pairs' rows); storing the shifts costs {shift_ns:.2f} ns per pair, "
-        f"{shift_ns / (store_ns * 12 / 20):.1f}x writing their bytes in a plain loop. The rows are written a block of "
-        f"candidates at a time (`HitRows`), so the list's checks run once per block. Clusters with bounding boxes "
+        f"{shift_ns / (store_ns * 12 / 20):.1f}x writing their bytes in a plain loop. The list lends the leaf loop the room "
+        f"after its last row, and each block's pairs are written there directly (`PairSink::spare_rows`). Clusters with bounding boxes "
         f"(fewer candidates, and a test per cluster pair instead of per point) attack the rest.", ""]
 
 
