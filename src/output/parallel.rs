@@ -101,8 +101,8 @@ impl Parallel {
     /// chunks at a time, never the whole list. The one chunk of slack in the first rule lets a
     /// thread whose chunk finished before the one ahead of it go on: a thread that waited at
     /// `threads` chunks ahead stalled on every chunk that finished out of order (two threads on
-    /// a million points: 1.0x one thread, 1.7x with the slack). A chunk that ran out of memory or past the limit, or a
-    /// growth of the list that would, sets `out.failure`.
+    /// a million points: 1.0x one thread, 1.7x with the slack). A chunk that ran out of memory
+    /// or past the limit, or a growth of the list that would, sets `out.failure`.
     pub fn run_chunks<R: Sync, C: Default + Send>(
         &mut self,
         threads: usize,
