@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use octocell::{neighbor_list, Algorithm, NeighborSearch, Options, SimulationBox, Traversal};
+use octocell::{neighbor_list, Algorithm, NeighborList, NeighborSearch, Options, SimulationBox, Traversal};
 use proptest::prelude::*;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -81,6 +81,15 @@ fn system() -> impl Strategy<Value = System> {
 /// Every algorithm but the brute force, which is the reference here.
 const ALGORITHMS: [(Algorithm, Traversal); 5] = [ALL_FORMS[0], ALL_FORMS[1], ALL_FORMS[2], ALL_FORMS[3], ALL_FORMS[4]];
 
+/// The pairs of a list without their shifts, sorted: (i, j) as listed in a full list, the
+/// smaller first in a half one.
+fn pairs_only(list: &NeighborList, full: bool) -> Vec<[u32; 2]> {
+    let mut p: Vec<[u32; 2]> =
+        list.pairs().iter().map(|&[i, j]| if full || i <= j { [i, j] } else { [j, i] }).collect();
+    p.sort();
+    p
+}
+
 fn options(sys: &System, algorithm: Algorithm, traversal: Traversal, full: bool) -> Options {
     Options::new(sys.cutoff)
         .full(full)
@@ -120,6 +129,24 @@ proptest! {
                 o.full = true;
                 let list = search.compute(&sys.points, &sys.simbox, &o).unwrap();
                 prop_assert_eq!(oriented(list), want_full.clone(), "full {:?} {:?}", algorithm, traversal);
+                // Without distances or vectors the leaf pairs are written straight into the
+                // list, once for each form: half or full, with or without shifts.
+                for (full, shifts) in [(false, true), (false, false), (true, true), (true, false)] {
+                    let o = o.full(full).return_shifts(shifts).return_distances(false).return_vectors(false);
+                    let list = search.compute(&sys.points, &sys.simbox, &o).unwrap();
+                    let label = format!("{algorithm:?} {traversal:?} {n_threads} threads, full {full}, shifts {shifts}");
+                    prop_assert_eq!(list.shifts().is_some(), shifts, "{}", &label);
+                    match (full, shifts) {
+                        (false, true) => prop_assert_eq!(keys(list), want.clone(), "{}", &label),
+                        (true, true) => prop_assert_eq!(oriented(list), want_full.clone(), "{}", &label),
+                        _ => prop_assert_eq!(
+                            pairs_only(list, full),
+                            pairs_only(if full { &brute_full } else { &brute }, full),
+                            "{}",
+                            &label
+                        ),
+                    }
+                }
             }
         }
     }
