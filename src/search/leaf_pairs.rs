@@ -626,14 +626,7 @@ fn hand_hits<const GEOMETRY: bool, S: PairSink>(
     if let (false, Candidates::Gathered(c, start, shifted)) = (GEOMETRY, candidates) {
         let count = hits.count_ones() as usize;
         if let Some(spare) = sink.spare_rows(count) {
-            let slots = block_of(&c.slot, start);
-            let shifts = if shifted { &c.shift[start - c.shifted..] } else { &[] };
-            match (shifted, sorted.image.is_empty()) {
-                (false, true) => write_hits::<false, false>(sorted, slots, shifts, hits, (i, image_i), spare),
-                (false, false) => write_hits::<false, true>(sorted, slots, shifts, hits, (i, image_i), spare),
-                (true, true) => write_hits::<true, false>(sorted, slots, shifts, hits, (i, image_i), spare),
-                (true, false) => write_hits::<true, true>(sorted, slots, shifts, hits, (i, image_i), spare),
-            }
+            write_gathered(sorted, si, hits, (c, start, shifted), spare);
             sink.added_rows(count);
             return ControlFlow::Continue(());
         }
@@ -663,13 +656,53 @@ fn hand_hits<const GEOMETRY: bool, S: PairSink>(
     sink.sorted_rows(si as u32, i, rows)
 }
 
+/// The pairs of sorted point `si` and the gathered candidates `hits` of the block from `start`
+/// (the shifted ones where `shifted`), written into `spare` in order.
+#[inline(always)]
+fn write_gathered(
+    sorted: &SortedPoints,
+    si: usize,
+    hits: u64,
+    (c, start, shifted): (&Neighborhood, usize, bool),
+    spare: SpareRows,
+) {
+    let i = (sorted.order[si], sorted.image(si));
+    let slots = block_of(&c.slot, start);
+    let shifts = if shifted { &c.shift[start - c.shifted..] } else { &[] };
+    match (shifted, sorted.image.is_empty()) {
+        (false, true) => write_hits::<false, false>(sorted, slots, shifts, hits, i, spare),
+        (false, false) => write_hits::<false, true>(sorted, slots, shifts, hits, i, spare),
+        (true, true) => write_hits::<true, false>(sorted, slots, shifts, hits, i, spare),
+        (true, false) => write_hits::<true, true>(sorted, slots, shifts, hits, i, spare),
+    }
+}
+
 /// The pairs of point `i` (image `image_i`) and the gathered candidates `hits` of a block, whose
 /// sorted slots are `slots` and, where `SHIFTED`, leaf-level shifts `shifts`, written into
 /// `spare` in order. The slots index the sorted columns (they were gathered from the leaves'
 /// ranges), so they are read without a bound check: this loop runs once per pair found.
 #[inline(always)]
-#[allow(unsafe_code)]
 fn write_hits<const SHIFTED: bool, const IMAGES: bool>(
+    sorted: &SortedPoints,
+    slots: &[u32; BLOCK],
+    shifts: &[[i32; 3]],
+    hits: u64,
+    i: (u32, [i32; 3]),
+    spare: SpareRows,
+) {
+    // The list's form decided once a block, not once a pair.
+    match (spare.full, spare.shifts.is_null()) {
+        (false, false) => write_rows::<SHIFTED, IMAGES, false, true>(sorted, slots, shifts, hits, i, spare),
+        (false, true) => write_rows::<SHIFTED, IMAGES, false, false>(sorted, slots, shifts, hits, i, spare),
+        (true, false) => write_rows::<SHIFTED, IMAGES, true, true>(sorted, slots, shifts, hits, i, spare),
+        (true, true) => write_rows::<SHIFTED, IMAGES, true, false>(sorted, slots, shifts, hits, i, spare),
+    }
+}
+
+/// [`write_hits`] into a list that is `FULL` or half, with or without `SHIFTS`.
+#[inline(always)]
+#[allow(unsafe_code)]
+fn write_rows<const SHIFTED: bool, const IMAGES: bool, const FULL: bool, const SHIFTS: bool>(
     sorted: &SortedPoints,
     slots: &[u32; BLOCK],
     shifts: &[[i32; 3]],
@@ -677,18 +710,21 @@ fn write_hits<const SHIFTED: bool, const IMAGES: bool>(
     (i, image_i): (u32, [i32; 3]),
     spare: SpareRows,
 ) {
-    let (order, image) = (sorted.order.as_ptr(), sorted.image.as_ptr());
+    let shifts_len = shifts.len();
+    let (order, image, shifts) = (sorted.order.as_ptr(), sorted.image.as_ptr(), shifts.as_ptr());
     let (mut bits, mut n) = (hits, 0);
     while bits != 0 {
         let k = bits.trailing_zeros() as usize;
         bits &= bits - 1;
         let sj = slots[k] as usize;
         debug_assert!(sj < sorted.order.len() && (!IMAGES || sj < sorted.image.len()));
-        let shift = if SHIFTED { shifts[k] } else { [0; 3] };
-        // SAFETY: sj is a sorted slot (above); n < the pairs `spare_rows` made room for.
+        debug_assert!(!SHIFTED || k < shifts_len);
+        // SAFETY: sj is a sorted slot (above), k a candidate of the block (a shifted one
+        // where SHIFTED); n < the pairs `spare_rows` made room for, in the form matched.
         unsafe {
+            let shift = if SHIFTED { *shifts.add(k) } else { [0; 3] };
             let image_j = if IMAGES { *image.add(sj) } else { [0; 3] };
-            spare.write(n, i, *order.add(sj), input_shift(shift, image_i, image_j));
+            spare.write::<FULL, SHIFTS>(n, i, *order.add(sj), input_shift(shift, image_i, image_j));
         }
         n += 1;
     }

@@ -85,25 +85,29 @@ pub(crate) struct SpareRows {
 }
 
 impl SpareRows {
-    /// Writes pair `n` of the room: (i, j) seen through input shift `s`.
+    /// Writes pair `n` of the room: (i, j) seen through input shift `s`, into a list that is
+    /// `FULL` or half, with or without `SHIFTS` (the caller matches them to `full` and
+    /// `shifts` once, not once a pair).
     ///
     /// # Safety
-    /// `n` is below the rows `spare_rows` was asked for, and the list has not changed since.
+    /// `n` is below the rows `spare_rows` was asked for, the list has not changed since, and
+    /// `FULL` and `SHIFTS` are the room's.
     #[inline(always)]
     #[allow(unsafe_code)]
-    pub unsafe fn write(&self, n: usize, i: u32, j: u32, s: [i32; 3]) {
+    pub unsafe fn write<const FULL: bool, const SHIFTS: bool>(&self, n: usize, i: u32, j: u32, s: [i32; 3]) {
+        debug_assert!(self.full == FULL && self.shifts.is_null() != SHIFTS);
         // SAFETY: the caller's; the room holds `rows` pairs of one or two rows each.
         unsafe {
-            if self.full {
+            if FULL {
                 self.pairs.add(2 * n).write([i, j]);
                 self.pairs.add(2 * n + 1).write([j, i]);
-                if !self.shifts.is_null() {
+                if SHIFTS {
                     self.shifts.add(2 * n).write(s);
                     self.shifts.add(2 * n + 1).write([-s[0], -s[1], -s[2]]);
                 }
             } else {
                 self.pairs.add(n).write([i, j]);
-                if !self.shifts.is_null() {
+                if SHIFTS {
                     self.shifts.add(n).write(s);
                 }
             }
