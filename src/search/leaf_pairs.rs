@@ -626,7 +626,15 @@ fn hand_hits<const GEOMETRY: bool, S: PairSink>(
     if let (false, Candidates::Gathered(c, start, shifted)) = (GEOMETRY, candidates) {
         let count = hits.count_ones() as usize;
         if let Some(spare) = sink.spare_rows(count) {
-            write_gathered(sorted, si, hits, (c, start, shifted), spare);
+            let slots = block_of(&c.slot, start);
+            let shifts = if shifted { &c.shift[start - c.shifted..] } else { &[] };
+            let i = (i, image_i);
+            match (shifted, sorted.image.is_empty()) {
+                (false, true) => write_hits::<false, false>(sorted, slots, shifts, hits, i, spare),
+                (false, false) => write_hits::<false, true>(sorted, slots, shifts, hits, i, spare),
+                (true, true) => write_hits::<true, false>(sorted, slots, shifts, hits, i, spare),
+                (true, false) => write_hits::<true, true>(sorted, slots, shifts, hits, i, spare),
+            }
             sink.added_rows(count);
             return ControlFlow::Continue(());
         }
@@ -654,27 +662,6 @@ fn hand_hits<const GEOMETRY: bool, S: PairSink>(
     }
     rows.len = n;
     sink.sorted_rows(si as u32, i, rows)
-}
-
-/// The pairs of sorted point `si` and the gathered candidates `hits` of the block from `start`
-/// (the shifted ones where `shifted`), written into `spare` in order.
-#[inline(always)]
-fn write_gathered(
-    sorted: &SortedPoints,
-    si: usize,
-    hits: u64,
-    (c, start, shifted): (&Neighborhood, usize, bool),
-    spare: SpareRows,
-) {
-    let i = (sorted.order[si], sorted.image(si));
-    let slots = block_of(&c.slot, start);
-    let shifts = if shifted { &c.shift[start - c.shifted..] } else { &[] };
-    match (shifted, sorted.image.is_empty()) {
-        (false, true) => write_hits::<false, false>(sorted, slots, shifts, hits, i, spare),
-        (false, false) => write_hits::<false, true>(sorted, slots, shifts, hits, i, spare),
-        (true, true) => write_hits::<true, false>(sorted, slots, shifts, hits, i, spare),
-        (true, false) => write_hits::<true, true>(sorted, slots, shifts, hits, i, spare),
-    }
 }
 
 /// The pairs of point `i` (image `image_i`) and the gathered candidates `hits` of a block, whose
