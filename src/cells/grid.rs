@@ -84,7 +84,10 @@ impl Grid {
     /// (whose corners sit at multiples of 2, 4 and 8, as the octree's merged leaves do): a grid
     /// needs no Morton order.
     ///
-    /// With the boxes, the merged levels are counted first. Level 0 holds at least level 1's
+    /// In a dense box (no more cells than points) level 0 is counted first: with its cost, the
+    /// merged levels' floors before counting ([`MergeShape::uncounted_floor`]) rule them out
+    /// without a pass over the points. Elsewhere, with the boxes, the merged levels are
+    /// counted first. Level 0 holds at least level 1's
     /// leaves, and each point adds 1 at least to its squares: where that floor of its cost
     /// ([`MergeShape::cost_floor`]) is above a merged level's cost (a gas), level 0 cannot be
     /// the cheapest and is not counted. Its cells are the most, and their counts the slowest.
@@ -96,6 +99,25 @@ impl Grid {
             return 0;
         }
         let mut occupancy = ([0u64; LEVELS], [0u64; LEVELS]);
+        let cells = binning.dims.iter().map(|&d| d as u64).product::<u64>();
+        if cells <= shape.points {
+            // A dense box: level 0 first, whose cost and the merged levels' floors rule out
+            // merging without counting them (`cheapest_level`); they are counted, in one pass,
+            // only if asked.
+            self.count::<0, 1>(binning, &mut occupancy);
+            let mut merged = false;
+            return cheapest_level(depth, shape, |j| {
+                if j > 0 && !merged {
+                    if shape.boxes {
+                        self.count::<1, LEVELS>(binning, &mut occupancy);
+                    } else {
+                        self.count::<1, { MAX_COARSENING_UNBOXED + 1 }>(binning, &mut occupancy);
+                    }
+                    merged = true;
+                }
+                Some((occupancy.0[j], occupancy.1[j]))
+            });
+        }
         if !shape.boxes {
             self.count::<0, { MAX_COARSENING_UNBOXED + 1 }>(binning, &mut occupancy);
             let (leaves, squares) = occupancy;
@@ -223,6 +245,27 @@ mod tests {
     use super::*;
     use crate::cells::morton::MortonSort;
 
+    /// The cheapest level with every level counted, each cell's points counted in a map; and
+    /// each level's floor before counting is below its cost.
+    fn every_level_counted(binning: &Binning, shape: &MergeShape) -> usize {
+        let depth = cube_depth(binning.dims);
+        let most = if shape.boxes { MAX_COARSENING } else { MAX_COARSENING_UNBOXED };
+        let mut best = (f64::INFINITY, 0);
+        for j in 0..=most.min(depth - 1) {
+            let mut cells = std::collections::HashMap::new();
+            for c in &binning.coords {
+                *cells.entry(c.map(|v| v >> j)).or_insert(0u64) += 1;
+            }
+            let squares = cells.values().map(|m| m * m).sum();
+            let cost = shape.level_cost(j, cells.len() as u64, squares);
+            assert!(shape.uncounted_floor(j) <= cost, "level {j}: floor above the cost {cost}");
+            if cost < best.0 {
+                best = (cost, j);
+            }
+        }
+        best.1
+    }
+
     /// The counts per cell decide the merge the Morton sort's keys decide, on gases, dense
     /// boxes, a clustered scene and odd, non-cubic leaf counts.
     #[test]
@@ -256,16 +299,44 @@ mod tests {
                 morton.sort(&binning.coords, dims, false);
                 for boxes in [false, true] {
                     let shape = MergeShape::of(&binning, boxes);
-                    let want = morton.sparse_levels(&shape);
-                    assert_eq!(
-                        Grid::default().sparse_levels(&binning, &shape),
-                        want,
-                        "{n} points in {dims:?}, clustered {clustered}, boxes {boxes}"
-                    );
+                    let want = every_level_counted(&binning, &shape);
+                    let case = format!("{n} points in {dims:?}, clustered {clustered}, boxes {boxes}");
+                    assert_eq!(morton.sparse_levels(&shape), want, "{case}");
+                    assert_eq!(Grid::default().sparse_levels(&binning, &shape), want, "{case}");
                     seen[want] += 1;
                 }
             }
         }
         assert!(seen.iter().all(|&s| s > 0), "every level chosen at least once: {seen:?}");
+    }
+
+    /// Dense boxes, where the floors rule the merged levels out: the same choice as every
+    /// level counted, down to the few points per cell where merging pays.
+    #[test]
+    fn dense_boxes_skip_the_merged_counts_and_choose_the_same() {
+        let mut state = 11u64;
+        let mut random = move |below: u32| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 33) % below as u64) as u32
+        };
+        let mut seen = [0usize; LEVELS];
+        for per_cell in [1, 2, 3, 4, 6, 13, 40] {
+            for dims in [[4, 4, 4], [9, 9, 9], [16, 8, 5]] {
+                let n = per_cell * dims.iter().product::<u32>();
+                let mut binning = Binning { dims, leaf_width: [2.5; 3], cutoff2: 6.25, ..Binning::default() };
+                binning.coords = (0..n).map(|_| dims.map(&mut random)).collect();
+                let mut morton = MortonSort::default();
+                morton.sort(&binning.coords, dims, false);
+                for boxes in [false, true] {
+                    let shape = MergeShape::of(&binning, boxes);
+                    let want = every_level_counted(&binning, &shape);
+                    let case = format!("{n} points in {dims:?}, boxes {boxes}");
+                    assert_eq!(morton.sparse_levels(&shape), want, "{case}");
+                    assert_eq!(Grid::default().sparse_levels(&binning, &shape), want, "{case}");
+                    seen[want] += 1;
+                }
+            }
+        }
+        assert!(seen[0] > 0 && seen[1..].iter().any(|&s| s > 0), "merged and unmerged choices: {seen:?}");
     }
 }

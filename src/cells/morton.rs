@@ -99,12 +99,15 @@ pub(crate) struct MergeShape {
     pub points: u64,
     pub width: f64,
     pub boxes: bool,
+    /// Leaves per axis, unmerged: level j has at most their 2^j-th (rounded up) per axis.
+    pub dims: [u32; 3],
 }
 
 impl MergeShape {
     /// The shape of `binning`'s unmerged leaves, for the octree (`boxes`) or the grid.
     pub fn of(binning: &Binning, boxes: bool) -> MergeShape {
-        MergeShape { points: binning.coords.len() as u64, width: binning.narrowest_leaf(), boxes }
+        let (points, width, dims) = (binning.coords.len() as u64, binning.narrowest_leaf(), binning.dims);
+        MergeShape { points, width, boxes, dims }
     }
 
     /// The estimated cost of merge level `j`, of `leaves` occupied leaves whose occupancies'
@@ -136,19 +139,50 @@ impl MergeShape {
         }
     }
 
+    /// A floor of `level_cost(j, ..)` before level j is counted. Its points lie in at most L =
+    /// min(its cells, the points) leaves, and L leaves of n points in all have squares summing
+    /// to n^2 / L at least (Cauchy-Schwarz); each form of the cost, a L + b squares + c, is
+    /// then a L + b n^2 / L + c at least, least at L = n sqrt(b / a) within [1, L]. A dense
+    /// box's merged levels, whose cells are few, are ruled out by it without a pass over the
+    /// points.
+    pub fn uncounted_floor(&self, j: usize) -> f64 {
+        if self.points == 0 {
+            return 0.0;
+        }
+        let cells = self.dims.iter().map(|&d| d.div_ceil(1 << j) as f64).product::<f64>();
+        let (n, most) = (self.points as f64, cells.min(self.points as f64).max(1.0));
+        let w = self.width * (1u64 << j) as f64;
+        let least = |boxes: bool| {
+            let (b, c) = self.coefficients(w, boxes);
+            let leaves = (n * (b / LEAF_COST).sqrt()).clamp(1.0, most);
+            LEAF_COST * leaves + b * n * n / leaves + c
+        };
+        if self.wide(w) {
+            least(false).min(least(true))
+        } else {
+            least(false)
+        }
+    }
+
     /// Whether leaves `w` cutoffs wide may take the boxes.
     fn wide(&self, w: f64) -> bool {
         self.boxes && w >= BOX_WIDTHS
     }
 
     fn cost_of(&self, w: f64, boxes: bool, leaves: u64, squares: u64) -> f64 {
+        let (per_square, rest) = self.coefficients(w, boxes);
+        LEAF_COST * leaves as f64 + per_square * squares as f64 + rest
+    }
+
+    /// The cost's factor of the squares and its part that depends on neither count.
+    fn coefficients(&self, w: f64, boxes: bool) -> (f64, f64) {
         use std::f64::consts::PI;
         let (near, per_point) = if boxes {
             (3.0 / w + 6.0 * (PI / 4.0) / (w * w) + 4.0 * (PI / 6.0) / (w * w * w), POINT_COST)
         } else {
             (13.5, 0.0)
         };
-        LEAF_COST * leaves as f64 + (0.5 + near) * squares as f64 + per_point * self.points as f64
+        (0.5 + near, per_point * self.points as f64)
     }
 }
 
@@ -184,7 +218,8 @@ pub(crate) fn owned_first(run: &mut [u32], owned: u32, spare: &mut Vec<u32>) {
 /// The merge level of least estimated cost ([`MergeShape::level_cost`]) for a cube of
 /// `depth` levels, from each level j's occupied leaves and sum of squared occupancies,
 /// `occupancy(j)`, asked for j = 0, 1, ... in turn; the lower level where two cost the same.
-/// A level not counted (None) is known to cost more than another.
+/// A level not counted (None) is known to cost more than another; a level whose floor before
+/// counting ([`MergeShape::uncounted_floor`]) is above the cheapest so far is not asked for.
 pub(crate) fn cheapest_level(
     depth: usize,
     shape: &MergeShape,
@@ -193,6 +228,11 @@ pub(crate) fn cheapest_level(
     let mut best = (f64::INFINITY, 0);
     let most = if shape.boxes { MAX_COARSENING } else { MAX_COARSENING_UNBOXED };
     for j in 0..=most.min(depth - 1) {
+        // A level whose floor is above the best so far is not counted (a dense box's merged
+        // levels); the margin covers the floor's rounding.
+        if shape.uncounted_floor(j) * (1.0 - 1e-9) > best.0 {
+            continue;
+        }
         let Some((leaves, squares)) = occupancy(j) else { continue };
         let cost = shape.level_cost(j, leaves, squares);
         if cost < best.0 {
