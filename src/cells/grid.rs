@@ -266,15 +266,36 @@ mod tests {
         best.1
     }
 
+    /// A generator of integers below its argument, from `seed`.
+    fn uniform(seed: u64) -> impl FnMut(u32) -> u32 {
+        let mut state = seed;
+        move |below| {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 33) % below as u64) as u32
+        }
+    }
+
+    /// Both counts, the grid's and the Morton sort's, choose the level of every level counted,
+    /// for the leaves of the points `coords` in `dims`, one cutoff wide (the merged ones take
+    /// the boxes from 2 levels up), with and without the boxes; the choices go into `seen`.
+    fn both_choose_the_cheapest(dims: [u32; 3], coords: Vec<[u32; 3]>, case: &str, seen: &mut [usize; LEVELS]) {
+        let binning = Binning { dims, coords, leaf_width: [2.5; 3], cutoff2: 6.25, ..Binning::default() };
+        let mut morton = MortonSort::default();
+        morton.sort(&binning.coords, dims, false);
+        for boxes in [false, true] {
+            let shape = MergeShape::of(&binning, boxes);
+            let want = every_level_counted(&binning, &shape);
+            assert_eq!(morton.sparse_levels(&shape), want, "{case}, boxes {boxes}");
+            assert_eq!(Grid::default().sparse_levels(&binning, &shape), want, "{case}, boxes {boxes}");
+            seen[want] += 1;
+        }
+    }
+
     /// The counts per cell decide the merge the Morton sort's keys decide, on gases, dense
     /// boxes, a clustered scene and odd, non-cubic leaf counts.
     #[test]
     fn counted_levels_are_the_sorts() {
-        let mut state = 7u64;
-        let mut random = move |below: u32| {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((state >> 33) % below as u64) as u32
-        };
+        let mut random = uniform(7);
         let mut seen = [0usize; LEVELS];
         for (n, dims) in [
             (0, [4, 4, 4]),
@@ -287,24 +308,10 @@ mod tests {
             (10_000, [64, 64, 64]),
         ] {
             for clustered in [false, true] {
-                // Leaves one cutoff wide: the merged ones take the boxes from 2 levels up.
-                let mut binning = Binning { dims, leaf_width: [2.5; 3], cutoff2: 6.25, ..Binning::default() };
-                binning.coords = (0..n)
-                    .map(|_| {
-                        let span = dims.map(|d| if clustered { d.div_ceil(5) } else { d });
-                        [random(span[0]), random(span[1]), random(span[2])]
-                    })
-                    .collect();
-                let mut morton = MortonSort::default();
-                morton.sort(&binning.coords, dims, false);
-                for boxes in [false, true] {
-                    let shape = MergeShape::of(&binning, boxes);
-                    let want = every_level_counted(&binning, &shape);
-                    let case = format!("{n} points in {dims:?}, clustered {clustered}, boxes {boxes}");
-                    assert_eq!(morton.sparse_levels(&shape), want, "{case}");
-                    assert_eq!(Grid::default().sparse_levels(&binning, &shape), want, "{case}");
-                    seen[want] += 1;
-                }
+                let span = dims.map(|d: u32| if clustered { d.div_ceil(5) } else { d });
+                let coords = (0..n).map(|_| span.map(&mut random)).collect();
+                let case = format!("{n} points in {dims:?}, clustered {clustered}");
+                both_choose_the_cheapest(dims, coords, &case, &mut seen);
             }
         }
         assert!(seen.iter().all(|&s| s > 0), "every level chosen at least once: {seen:?}");
@@ -314,27 +321,13 @@ mod tests {
     /// level counted, down to the few points per cell where merging pays.
     #[test]
     fn dense_boxes_skip_the_merged_counts_and_choose_the_same() {
-        let mut state = 11u64;
-        let mut random = move |below: u32| {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((state >> 33) % below as u64) as u32
-        };
+        let mut random = uniform(11);
         let mut seen = [0usize; LEVELS];
         for per_cell in [1, 2, 3, 4, 6, 13, 40] {
             for dims in [[4, 4, 4], [9, 9, 9], [16, 8, 5]] {
                 let n = per_cell * dims.iter().product::<u32>();
-                let mut binning = Binning { dims, leaf_width: [2.5; 3], cutoff2: 6.25, ..Binning::default() };
-                binning.coords = (0..n).map(|_| dims.map(&mut random)).collect();
-                let mut morton = MortonSort::default();
-                morton.sort(&binning.coords, dims, false);
-                for boxes in [false, true] {
-                    let shape = MergeShape::of(&binning, boxes);
-                    let want = every_level_counted(&binning, &shape);
-                    let case = format!("{n} points in {dims:?}, boxes {boxes}");
-                    assert_eq!(morton.sparse_levels(&shape), want, "{case}");
-                    assert_eq!(Grid::default().sparse_levels(&binning, &shape), want, "{case}");
-                    seen[want] += 1;
-                }
+                let coords = (0..n).map(|_| dims.map(&mut random)).collect();
+                both_choose_the_cheapest(dims, coords, &format!("{n} points in {dims:?}"), &mut seen);
             }
         }
         assert!(seen[0] > 0 && seen[1..].iter().any(|&s| s > 0), "merged and unmerged choices: {seen:?}");
