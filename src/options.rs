@@ -140,7 +140,9 @@ pub struct Options {
     /// Leaves of side cutoff / leaf_divisions (1 to 4, default 1: the paper's r_e). With 2,
     /// like LAMMPS's default bins of half the cutoff, a leaf meets 124 neighbours instead of
     /// 26 but the candidates cover 15.6 cutoff^3 instead of 27: fewer distance tests, more
-    /// leaves.
+    /// leaves. Not faster here: on a dense liquid of 1,000 points the tests fell from about
+    /// 210,000 to 119,000 but the call took 5x as long, each leaf of two points visiting its
+    /// 62 half-stencil neighbours (docs/performance.md, tenth stop).
     pub leaf_divisions: u32,
     /// Ghost atoms (default 0): the last `ghosts` points are copies of atoms owned by other
     /// processes of a domain-decomposed code, periodic images included; the box must then be
