@@ -87,10 +87,10 @@ impl Grid {
     /// In a dense box (no more cells than points) level 0 is counted first: with its cost, the
     /// merged levels' floors before counting ([`MergeShape::uncounted_floor`]) rule them out
     /// without a pass over the points. Elsewhere, with the boxes, the merged levels are
-    /// counted first. Level 0 holds at least level 1's
-    /// leaves, and each point adds 1 at least to its squares: where that floor of its cost
-    /// ([`MergeShape::cost_floor`]) is above a merged level's cost (a gas), level 0 cannot be
-    /// the cheapest and is not counted. Its cells are the most, and their counts the slowest.
+    /// counted first. Level 0 holds at least level 1's leaves, and each point adds 1 at least
+    /// to its squares: where that floor of its cost ([`MergeShape::cost_floor`]) is above a
+    /// merged level's cost (a gas), level 0 cannot be the cheapest and is not counted. Its
+    /// cells are the most, and their counts the slowest.
     ///
     /// [`MortonSort::sparse_levels`]: crate::cells::morton::MortonSort::sparse_levels
     pub fn sparse_levels(&mut self, binning: &Binning, shape: &MergeShape) -> usize {

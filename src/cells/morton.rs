@@ -142,7 +142,7 @@ impl MergeShape {
     /// A floor of `level_cost(j, ..)` before level j is counted. Its points lie in at most L =
     /// min(its cells, the points) leaves, and L leaves of n points in all have squares summing
     /// to n^2 / L at least (Cauchy-Schwarz); each form of the cost, a L + b squares + c, is
-    /// then a L + b n^2 / L + c at least, least at L = n sqrt(b / a) within [1, L]. A dense
+    /// then a L + b n^2 / L + c at least, least at L = n sqrt(b / a) clamped to [1, L]. A dense
     /// box's merged levels, whose cells are few, are ruled out by it without a pass over the
     /// points.
     pub fn uncounted_floor(&self, j: usize) -> f64 {
