@@ -10,13 +10,18 @@ use std::process::Command;
 const POINTS: [[f64; 3]; 6] =
     [[0.5, 0.5, 0.5], [1.5, 0.5, 0.5], [9.7, 0.5, 0.5], [5.0, 5.0, 5.0], [5.0, 5.9, 5.0], [0.5, 9.9, 9.9]];
 
-fn scratch(name: &str) -> PathBuf {
-    // One folder per test (the harness names each test's thread after it): tests run in
-    // parallel and write files of the same names.
-    let test = std::thread::current().name().unwrap_or("main").replace("::", "-");
-    let dir = std::env::temp_dir().join(format!("octocell-cli-test-{}-{test}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+/// One folder per test, removed when the test ends: tests run in parallel and write files of
+/// the same names, and a copy of the binary is 150 MB.
+struct Scratch(tempfile::TempDir);
+
+impl Scratch {
+    fn new() -> Self {
+        Scratch(tempfile::Builder::new().prefix("octocell-cli-test-").tempdir().unwrap())
+    }
+
+    fn file(&self, name: &str) -> PathBuf {
+        self.0.path().join(name)
+    }
 }
 
 fn octocell(args: &[&str]) -> (bool, String, String) {
@@ -119,10 +124,11 @@ fn npy<T: npyz::Deserialize>(path: &Path) -> Vec<T> {
 
 #[test]
 fn every_format_is_known_by_its_extension_and_gives_the_brute_force_pairs() {
+    let scratch = Scratch::new();
     for (name, text, simbox) in files() {
-        let path = scratch(name);
+        let path = scratch.file(name);
         std::fs::write(&path, text).unwrap();
-        let out = scratch(&format!("{name}.txt"));
+        let out = scratch.file(&format!("{name}.txt"));
         let (ok, stdout, stderr) = octocell(&[
             path.to_str().unwrap(),
             "--cutoff",
@@ -143,8 +149,9 @@ fn every_format_is_known_by_its_extension_and_gives_the_brute_force_pairs() {
 
 #[test]
 fn standard_output_carries_only_the_data() {
+    let scratch = Scratch::new();
     let (name, text, simbox) = files().remove(1);
-    let path = scratch(name);
+    let path = scratch.file(name);
     std::fs::write(&path, text).unwrap();
     for format in ["text", "csv"] {
         let (ok, stdout, stderr) =
@@ -170,10 +177,11 @@ fn standard_output_carries_only_the_data() {
 
 #[test]
 fn columns_in_csv_npz_and_npy_agree_with_the_brute_force() {
+    let scratch = Scratch::new();
     let (name, text, simbox) = files().remove(1);
-    let path = scratch(name);
+    let path = scratch.file(name);
     std::fs::write(&path, text).unwrap();
-    let (csv, npz, dir) = (scratch("list.csv"), scratch("list.npz"), scratch("columns"));
+    let (csv, npz, dir) = (scratch.file("list.csv"), scratch.file("list.npz"), scratch.file("columns"));
     let want = expected(&simbox, 1.2);
     for out in [&csv, &npz, &dir] {
         let (ok, _, stderr) = octocell(&[
@@ -220,10 +228,11 @@ fn columns_in_csv_npz_and_npy_agree_with_the_brute_force() {
 
 #[test]
 fn every_frame_of_a_trajectory_with_a_summary_and_one_file_per_frame() {
-    let path = scratch("three.dump");
+    let scratch = Scratch::new();
+    let path = scratch.file("three.dump");
     std::fs::write(&path, dump(&[0, 10, 20])).unwrap();
-    let pattern = scratch("frame{frame}.npz");
-    let summary = scratch("summary.csv");
+    let pattern = scratch.file("frame{frame}.npz");
+    let summary = scratch.file("summary.csv");
     let (ok, stdout, stderr) = octocell(&[
         path.to_str().unwrap(),
         "--cutoff",
@@ -247,13 +256,13 @@ fn every_frame_of_a_trajectory_with_a_summary_and_one_file_per_frame() {
         assert_eq!((row[0], row[1], row[2]), (k.to_string().as_str(), "6", want.to_string().as_str()));
         // The points do not move: the skin keeps the first frame's candidates.
         assert_eq!(row[6], if k == 0 { "1" } else { "0" }, "{table}");
-        assert!(scratch(&format!("frame{k}.npz")).exists());
+        assert!(scratch.file(&format!("frame{k}.npz")).exists());
     }
     assert_eq!(stdout.lines().count(), 4, "a header and one line per frame: {stdout}");
     // stderr is no terminal here: no progress bar.
     assert!(!stderr.contains('\r') && !stderr.contains("searches"), "{stderr:?}");
     // A range, and a text stream of several frames gets a frame column.
-    let out = scratch("two.csv");
+    let out = scratch.file("two.csv");
     let (ok, _, stderr) = octocell(&[
         path.to_str().unwrap(),
         "--cutoff",
@@ -275,13 +284,14 @@ fn every_frame_of_a_trajectory_with_a_summary_and_one_file_per_frame() {
 
 #[test]
 fn the_cutoff_is_required_and_the_demo_runs_from_anywhere() {
+    let scratch = Scratch::new();
     let (name, text, _) = files().remove(1);
-    let path = scratch(name);
+    let path = scratch.file(name);
     std::fs::write(&path, text).unwrap();
     let (ok, _, stderr) = octocell(&[path.to_str().unwrap()]);
     assert!(!ok && stderr.contains("--cutoff is required"), "{stderr}");
     // A copy of the binary far from the source tree, as `cargo install` leaves it.
-    let copy = scratch("octocell-installed");
+    let copy = scratch.file("octocell-installed");
     std::fs::copy(env!("CARGO_BIN_EXE_octocell"), &copy).unwrap();
     let out = Command::new(&copy).args(["--demo", "--threads", "1"]).current_dir("/").output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -292,12 +302,13 @@ fn the_cutoff_is_required_and_the_demo_runs_from_anywhere() {
 
 #[test]
 fn bad_input_is_refused_with_a_message_and_leaves_no_output() {
+    let scratch = Scratch::new();
     let (name, text, _) = files().remove(1);
-    let path = scratch(name);
+    let path = scratch.file(name);
     std::fs::write(&path, text).unwrap();
     let p = path.to_str().unwrap();
     let bad = |file: &str, text: &str| {
-        let path = scratch(file);
+        let path = scratch.file(file);
         std::fs::write(&path, text).unwrap();
         path.to_str().unwrap().to_string()
     };
@@ -314,10 +325,10 @@ fn bad_input_is_refused_with_a_message_and_leaves_no_output() {
         "1\nLattice=\"10 0 0 20 0 0 0 0 10\" Properties=species:S:1:pos:R:3 pbc=\"T T T\"\nAr 0 0 0\n",
     );
     let second_frame_cut = bad("cut.dump", &dump(&[0, 10])[..dump(&[0, 10]).len() - 20]);
-    let outdir = scratch("outputs");
+    let outdir = scratch.file("outputs");
     std::fs::create_dir_all(&outdir).unwrap();
     let out = |name: &str| outdir.join(name).to_str().unwrap().to_string();
-    let dir = scratch("").to_str().unwrap().to_string();
+    let dir = scratch.file("").to_str().unwrap().to_string();
     let cases: Vec<(Vec<String>, String)> = vec![
         (vec![empty.clone()], format!("{empty}: no frame: the file is empty")),
         (vec![truncated.clone()], format!("{truncated}: frame 0: error while reading")),
@@ -375,9 +386,10 @@ fn bad_input_is_refused_with_a_message_and_leaves_no_output() {
 
 #[test]
 fn a_file_chemfiles_cannot_parse_is_an_error_with_its_warnings_as_text() {
+    let scratch = Scratch::new();
     // Random bytes named .pdb: chemfiles reads no atom and warns about records that are no
     // valid UTF-8 (its own callback panicked on them).
-    let path = scratch("random.pdb");
+    let path = scratch.file("random.pdb");
     let mut rng = StdRng::seed_from_u64(7);
     let bytes: Vec<u8> = (0..20_000).map(|_| rng.random()).collect();
     std::fs::write(&path, bytes).unwrap();
@@ -390,12 +402,13 @@ fn a_file_chemfiles_cannot_parse_is_an_error_with_its_warnings_as_text() {
 
 #[test]
 fn a_progress_bar_on_a_terminal_only() {
+    let scratch = Scratch::new();
     // `script` (util-linux) gives the tool a terminal.
     if Command::new("script").arg("--version").output().is_err() {
         eprintln!("skipped: no `script` to make a terminal");
         return;
     }
-    let path = scratch("many.dump");
+    let path = scratch.file("many.dump");
     std::fs::write(&path, dump(&(0..20).collect::<Vec<_>>())).unwrap();
     let command = format!(
         "{} {} --cutoff 1.2 --frames all --summary - >/dev/null",

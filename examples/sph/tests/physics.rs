@@ -9,9 +9,13 @@ fn scene(name: &str) -> Scene {
     Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)).unwrap()
 }
 
-fn quiet(name: &str) -> RunOptions {
-    let out = std::env::temp_dir().join(format!("octocell-sph-test-{}-{name}", std::process::id()));
-    RunOptions { out, threads: 1, frame_every: 0, quiet: true }
+/// A run's options, its output in `dir`, which the test removes when it ends.
+fn quiet(dir: &tempfile::TempDir) -> RunOptions {
+    RunOptions { out: dir.path().to_path_buf(), threads: 1, frame_every: 0, quiet: true }
+}
+
+fn scratch() -> tempfile::TempDir {
+    tempfile::Builder::new().prefix("octocell-sph-test-").tempdir().unwrap()
 }
 
 /// Gravity only: no pair effect, no neighbour search, and kick-drift-kick is exact for a
@@ -92,7 +96,8 @@ fn dam_break_front_follows_martin_and_moyce() {
     s.frames = 25;
     s.search.compare = false;
     s.output.pictures.clear();
-    let summary = run(s, &quiet("dam")).unwrap();
+    let out = scratch();
+    let summary = run(s, &quiet(&out)).unwrap();
     let a: f64 = 0.146;
     let time_scale = (2.0 * 9.81 / a).sqrt();
     let mut errors = Vec::new();
@@ -178,7 +183,8 @@ fn a_scene_without_an_effect_does_not_evaluate_it() {
 #[test]
 fn tank_at_rest_keeps_its_energy() {
     let s = scene("tank_at_rest.toml");
-    let summary = run(s, &quiet("tank")).unwrap();
+    let out = scratch();
+    let summary = run(s, &quiet(&out)).unwrap();
     let f = &summary.frames;
     let (fluid, g, height) = (f[0].fluid as f64, 9.81, 0.3);
     let scale = fluid * 1000.0 * 0.01f64.powi(3) * g * height / 2.0;
@@ -216,7 +222,8 @@ fn waterfall_particles_rise_no_higher_than_their_energy_allows() {
     let head = gate_top + v_in2 / (2.0 * g);
     let relative2: f64 = (0..3).map(|k| (inflow.velocity[k] - car.velocity[k]).powi(2)).sum();
     let car_bound = gate_top + relative2 / (2.0 * g);
-    let summary = run(s, &quiet("waterfall")).unwrap();
+    let out = scratch();
+    let summary = run(s, &quiet(&out)).unwrap();
     let mut highest: f64 = f64::NEG_INFINITY;
     for r in summary.frames.iter().filter(|r| r.fluid > 0) {
         let bound = if r.time <= car.start { head } else { car_bound };
