@@ -9,7 +9,8 @@ cd "$(dirname "$0")/.."
 scripts/setup.sh
 export PATH="$HOME/.cargo/bin:$PATH"
 
-step() { printf '\n== %s\n' "$*"; }
+# Each step's heading says how much disk is left: a CI machine once ran out of it.
+step() { printf '\n== %s (%s free)\n' "$*" "$(df -h --output=avail . | tail -n 1 | tr -d ' ')"; }
 
 step "format"
 cargo fmt --all -- --check
@@ -101,7 +102,12 @@ fi
 step "examples: the Rust quickstart, a Lennard-Jones droplet on the Verlet list, an SPH free fall"
 cargo run --release --quiet --example quickstart
 cargo run --release --quiet --example md -- droplet --n 1000 --steps 200
-cargo run --release --quiet -p octocell-sph -- examples/sph/scenes/free_fall.toml --out "$(mktemp -d)" --no-plot
+# Built with the workspace's features: `-p octocell-sph` alone resolves its build tools'
+# features differently (cc without "parallel") and would build chemfiles' C++ core a second time.
+cargo build --release --quiet --workspace --bins
+sph_out=$(mktemp -d)
+target/release/sph examples/sph/scenes/free_fall.toml --out "$sph_out" --no-plot
+rm -rf "$sph_out"
 
 step "command-line tool on the default system"
 cargo run --release --quiet -p octocell-cli -- --demo
