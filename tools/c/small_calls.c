@@ -4,7 +4,8 @@
  * with each algorithm. Prints the fastest and the median of many calls. With the argument
  * `threads`: one against two threads (AUTO) at 32,768 points (direct, Verlet filter, ghosts) and
  * 1,000,000 points, in alternating rounds, and what the machine allows two threads: the write
- * bandwidth and independent arithmetic of one and two threads.
+ * bandwidth and independent arithmetic of one and two threads, and two one-thread searches at
+ * once against two in a row (the most any split of one search over two threads could give).
  *
  *   cc -O2 -Iinclude tools/c/small_calls.c -Ltarget/release -loctocell -Wl,-rpath,target/release -lm -lpthread
  */
@@ -199,6 +200,50 @@ static void compute_ceiling(void) {
            1e-3 * best[1], best[0] / best[1]);
 }
 
+/* What the machine allows this very search on two threads: two one-thread calls at once, each
+ * on its own list, against the same two calls in a row on one thread. No split of one call over
+ * two threads can beat it: it has no serial part, no shared output and no waiting. */
+struct calls {
+    const double *points;
+    int n;
+    const double *box;
+    int count;
+    octocell_neighbor_list list;
+};
+
+static void *run_calls(void *arg) {
+    struct calls *c = arg;
+    const bool periodic[3] = {true, true, true};
+    octocell_options options = octocell_options_default(2.5);
+    options.n_threads = 1;
+    for (int k = 0; k < c->count; k++) {
+        if (octocell_neighbors(c->points, (size_t)c->n, c->box, periodic, &options, &c->list) != OCTOCELL_OK) {
+            fprintf(stderr, "octocell_neighbors: %s\n", octocell_last_error());
+            exit(1);
+        }
+    }
+    return NULL;
+}
+
+static void search_ceiling(int side) {
+    int n = side * side * side;
+    double box[9];
+    double *points = dense_liquid(side, box);
+    struct calls in_a_row = {points, n, box, 2, {0}};
+    struct calls at_once[2] = {{points, n, box, 1, {0}}, {points, n, box, 1, {0}}};
+    run_calls(&in_a_row); /* each list at its size first */
+    run_calls(&at_once[0]);
+    run_calls(&at_once[1]);
+    double best[2];
+    one_against_two(run_calls, &in_a_row, (void *[]){&at_once[0], &at_once[1]}, best);
+    printf("%7d points, two one-thread calls: in a row %7.2f ms, at once %7.2f ms (%.2fx)\n", n, 1e-3 * best[0],
+           1e-3 * best[1], best[0] / best[1]);
+    octocell_neighbor_list_free(&in_a_row.list);
+    octocell_neighbor_list_free(&at_once[0].list);
+    octocell_neighbor_list_free(&at_once[1].list);
+    free(points);
+}
+
 int main(int argc, char **argv) {
     if (argc > 1 && argv[1][0] == 't') { /* threads: 32,768 and 1,000,000 points */
         for (int mode = 0; mode < 3; mode++) {
@@ -207,6 +252,8 @@ int main(int argc, char **argv) {
         thread_rounds(100, 4, 2, 0);
         write_bandwidth();
         compute_ceiling();
+        search_ceiling(32);
+        search_ceiling(100);
         return 0;
     }
     if (argc > 1) { /* one case, for a profiler */
