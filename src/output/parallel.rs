@@ -6,7 +6,7 @@ use crate::options::Options;
 use crate::output::list::{PairBuffers, RowSlots};
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Condvar, Mutex, PoisonError};
+use std::sync::{Condvar, Mutex, MutexGuard, PoisonError};
 
 /// Bytes of rows one parallel chunk should find: a chunk's buffer stays in the core's cache
 /// until it is appended, and the buffers held at once stay small beside the search itself.
@@ -116,8 +116,18 @@ impl Parallel {
         let rows = out.len();
         let slots = out.slots();
         let waiting = (0..ranges.len()).map(|_| None).collect();
-        let order =
-            Mutex::new(Order { next: 0, waiting, out, rows, slots, copying: 0, growing: false, held: 0, stop: false });
+        let order = Mutex::new(Order {
+            next: 0,
+            waiting,
+            out,
+            rows,
+            slots,
+            copying: 0,
+            growing: false,
+            held: 0,
+            stop: false,
+            sleeping: 0,
+        });
         let caught_up = Condvar::new();
         let free = Mutex::new(std::mem::take(&mut self.buffers));
         let shared_states = Mutex::new(std::mem::take(states));
@@ -134,7 +144,7 @@ impl Parallel {
                 {
                     let mut o = lock(&order);
                     while !o.stop && (c > o.next + threads || o.held > threads) {
-                        o = caught_up.wait(o).unwrap_or_else(PoisonError::into_inner);
+                        o = sleep(o, &caught_up);
                     }
                     if o.stop {
                         break;
@@ -155,12 +165,16 @@ impl Parallel {
                 }
                 let (copied, returned) = (!placed.is_empty(), done.len() + placed.len());
                 lock(&free).extend(done.into_iter().chain(placed.into_iter().map(|(_, chunk)| chunk)));
-                {
+                let wake = {
                     let mut o = lock(&order);
                     o.copying -= usize::from(copied);
                     o.held -= returned;
+                    o.sleeping > 0
+                };
+                // A notification is a system call even when no thread waits.
+                if wake {
+                    caught_up.notify_all();
                 }
-                caught_up.notify_all();
             }
             lock(&shared_states).push(state);
         };
@@ -215,11 +229,21 @@ struct Order<'a> {
     growing: bool,
     /// The list failed, or a worker panicked: the others take no more chunks.
     stop: bool,
+    /// Threads waiting on the condition variable: the others wake them only when there are.
+    sleeping: usize,
 }
 
 /// Chunks given their rows, with the slots to copy them through; and chunks whose buffers are
 /// free without a copy (after a failure).
 type Placed = (Vec<(usize, PairBuffers)>, RowSlots, Vec<PairBuffers>);
+
+/// Waits on `caught_up` with the order's lock `o`, counted in `sleeping` meanwhile.
+fn sleep<'g, 'a>(mut o: MutexGuard<'g, Order<'a>>, caught_up: &Condvar) -> MutexGuard<'g, Order<'a>> {
+    o.sleeping += 1;
+    let mut o = caught_up.wait(o).unwrap_or_else(PoisonError::into_inner);
+    o.sleeping -= 1;
+    o
+}
 
 impl Order<'_> {
     /// Chunk `c` is finished: gives it, and the chunks after it that were waiting for it, their
@@ -262,7 +286,7 @@ impl Order<'_> {
                 }
                 o.growing = true;
                 while o.copying > 0 && !o.stop {
-                    o = caught_up.wait(o).unwrap_or_else(PoisonError::into_inner);
+                    o = sleep(o, caught_up);
                 }
                 o.growing = false;
                 if o.stop {
@@ -309,7 +333,7 @@ impl Drop for StopOnPanic<'_, '_> {
 
 /// A lock that a panicking worker left poisoned still guards valid data: the panic itself
 /// reaches the caller through rayon.
-fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
