@@ -3,8 +3,11 @@ the dense liquids of scripts/benchmarks.py: the distance tests left when each le
 cut into i-clusters and each neighbour leaf's points into j-groups (a j-group is one register of
 candidates, padded to its width), and a cluster pair is tested only where the two boxes are
 closer than the cutoff. Points keep their order in the leaf, or are sorted along a Morton curve
-within it first (compact clusters). No octocell code runs: this is the estimate that decides
-whether the kernel is worth rebuilding around clusters.
+within it first (compact clusters). Then clusters built as nbnxm builds them, whatever the
+leaves: columns in x and y as wide as a cluster's share of the volume, each sorted along z and
+cut into clusters, every cluster pair of the half list whose boxes are closer than the cutoff
+tested whole. No octocell code runs: this is the estimate that decides whether the kernel is
+worth rebuilding around clusters.
 
     python3 scripts/cluster_culling.py [--points 1000 32768]
 """
@@ -15,6 +18,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import benchmarks  # noqa: E402
@@ -70,6 +74,40 @@ def tests(points, side, cells, i_size, j_size, bits):
     return now, left
 
 
+def column_clusters(points, length, columns, size):
+    """Corners and sizes of clusters of `size` points: points in `columns`^2 columns in x and y,
+    each column sorted along z and cut in order."""
+    width = length / columns
+    column = (np.floor(points[:, 0] / width) % columns) * columns + np.floor(points[:, 1] / width) % columns
+    lo, hi, count = [], [], []
+    for c in range(columns * columns):
+        members = np.flatnonzero(column == c)
+        members = members[np.argsort(points[members, 2], kind="stable")]
+        a, b, k = boxes(points[members], size) if len(members) else ([], [], [])
+        lo.extend(a), hi.extend(b), count.extend(k)
+    return np.array(lo), np.array(hi), np.array(count)
+
+
+def nbnxm_tests(points, length, i_size, j_size):
+    """Distance tests of a half list of nbnxm's clusters: i-clusters of `i_size`, j-clusters of
+    `j_size` (columns sized for the j-clusters), each pair whose boxes are within the cutoff
+    tested whole, i_size x j_size, counted once of its two orders."""
+    points = points % length
+    columns = max(1, int(length / (j_size * length**3 / len(points)) ** (1 / 3)))
+    lo_i, hi_i, _ = column_clusters(points, length, columns, i_size)
+    lo_j, hi_j, _ = column_clusters(points, length, columns, j_size)
+    reach = CUTOFF + (np.linalg.norm(hi_i - lo_i, axis=1).max() + np.linalg.norm(hi_j - lo_j, axis=1).max()) / 2
+    centre_i, centre_j = (lo_i + hi_i) / 2, (lo_j + hi_j) / 2
+    near = cKDTree(centre_i, boxsize=length).query_ball_tree(cKDTree(centre_j, boxsize=length), reach)
+    pairs = 0
+    for a, js in enumerate(near):
+        js = np.array(js, dtype=np.int64)
+        image = -length * np.round((centre_j[js] - centre_i[a]) / length)
+        gap = np.maximum(0.0, np.maximum(lo_j[js] + image - hi_i[a], lo_i[a] - hi_j[js] - image))
+        pairs += int(((gap**2).sum(-1) < CUTOFF**2).sum())
+    return pairs * i_size * j_size // 2
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--points", type=int, nargs="+", default=[1000, 32768])
@@ -88,6 +126,9 @@ def main():
                     f"  {curve}, i-clusters of {i_size}, j-groups of {j_size}: "
                     f"neighbour tests {now} -> {left} ({left / now:.2f})"
                 )
+        for i_size, j_size in ((4, 4), (4, 8), (8, 8)):
+            tested = nbnxm_tests(points, length, i_size, j_size)
+            print(f"  nbnxm's clusters, {i_size} x {j_size}: {tested} tests (the leaves' neighbours: {now})")
 
 
 if __name__ == "__main__":
