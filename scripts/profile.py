@@ -27,6 +27,12 @@ PHASES = [
 ]
 
 
+# Candidates a pair that GROMACS nbnxm's 4 x 4 clusters with bounding boxes test on this liquid:
+# 4,178,056 tests for 939,865 pairs, counted by scripts/cluster_culling.py (ANCHORS.md says
+# about 2.1).
+CLUSTER_TESTS = 4.45
+
+
 def floor_section(timing):
     """The floor: each per-pair figure of the timing beside what this CPU allows."""
     import re
@@ -48,10 +54,11 @@ def floor_section(timing):
         f"What this CPU allows, per pair of the half list, beside what the search spends (CPU at {ghz:.2f} GHz; "
         f"the {path} path, {lanes} doubles per register):", "",
         "| per pair | measured | what the CPU allows | how far |", "|---|---|---|---|",
-        f"| candidates tested | {tests:.2f} | 2.1 with 4x4 clusters and bounding-box culling (GROMACS nbnxm's count for "
-        f"this liquid, ANCHORS.md); 1 for an exact list | {tests / 2.1:.1f}x the cluster count |",
+        f"| candidates tested | {tests:.2f} | {CLUSTER_TESTS} with nbnxm's 4x4 clusters and bounding-box culling "
+        f"(scripts/cluster_culling.py; ANCHORS.md says about 2.1); 1 for an exact list | "
+        f"{tests / CLUSTER_TESTS:.1f}x the cluster count |",
         f"| time of the tests | not separable (estimated {test_ns:.2f} ns: {tests:.2f} tests at about "
-        f"{tests_per_ns:.1f} per ns, a register of {lanes} every 13/4 cycles) | {2.1 / tests_per_ns:.2f} ns with "
+        f"{tests_per_ns:.1f} per ns, a register of {lanes} every 13/4 cycles) | {CLUSTER_TESTS / tests_per_ns:.2f} ns with "
         f"clusters | |",
         f"| search handing each pair to a closure that keeps nothing (the visitor; its vector computed) | "
         f"{visitor_ns:.2f} ns | {test_ns:.2f} ns, the tests alone | {visitor_ns / test_ns:.1f}x |",
@@ -62,15 +69,17 @@ def floor_section(timing):
         f"{shift_ns / (store_ns * 12 / 20):.1f}x |",
         f"| time of all the stores | not separable (the visitor hands the closure what a list stores) | {store_ns:.2f} "
         f"ns: the same bytes written in a plain loop ({gbs:.1f} GB/s) | |",
-        f"| ns per pair, whole search | {ns:.2f} | about {test_ns * 2.1 / tests + store_ns:.2f} (cluster tests and the "
-        f"store floor) | {ns / (test_ns * 2.1 / tests + store_ns):.1f}x |", "",
-        f"Read from the table: the search tests {tests / 2.1:.1f}x the candidates a cluster list would; handing "
+        f"| ns per pair, whole search | {ns:.2f} | about {test_ns * CLUSTER_TESTS / tests + store_ns:.2f} (cluster "
+        f"tests and the store floor) | {ns / (test_ns * CLUSTER_TESTS / tests + store_ns):.1f}x |", "",
+        f"Read from the table: the search tests {tests / CLUSTER_TESTS:.1f}x the candidates a cluster list would; "
+        f"handing "
         f"the pairs to a closure that keeps nothing, it spends {visitor_ns / test_ns:.1f}x what its tests alone "
         f"would cost, so most of the time goes to the work around the tests (per point and per leaf: gathering "
         f"the runs, the masks, the accepted pairs' rows); storing the shifts costs {shift_ns:.2f} ns per pair, "
         f"{shift_ns / (store_ns * 12 / 20):.1f}x writing their bytes in a plain loop. The list lends the leaf loop the room "
-        f"after its last row, and each block's pairs are written there directly (`PairSink::spare_rows`). Clusters with bounding boxes "
-        f"(fewer candidates, and a test per cluster pair instead of per point) attack the rest.", ""]
+        f"after its last row, and each block's pairs are written there directly (`PairSink::spare_rows`). Clusters of 4 with bounding "
+        f"boxes would test {tests / CLUSTER_TESTS:.1f}x fewer candidates, in registers of 4 doubles, half "
+        f"the width of this path's; at 4 x 8, which fills them, no fewer (scripts/cluster_culling.py).", ""]
 
 
 def cpu_ghz():
