@@ -75,17 +75,19 @@ def tests(points, side, cells, i_size, j_size, bits):
 
 
 def column_clusters(points, length, columns, size):
-    """Corners and sizes of clusters of `size` points: points in `columns`^2 columns in x and y,
-    each column sorted along z and cut in order."""
+    """Corners of clusters of `size` points: points in `columns`^2 columns in x and y, each
+    column sorted along z and cut in order."""
     width = length / columns
     column = (np.floor(points[:, 0] / width) % columns) * columns + np.floor(points[:, 1] / width) % columns
-    lo, hi, count = [], [], []
+    lo, hi = [], []
     for c in range(columns * columns):
         members = np.flatnonzero(column == c)
-        members = members[np.argsort(points[members, 2], kind="stable")]
-        a, b, k = boxes(points[members], size) if len(members) else ([], [], [])
-        lo.extend(a), hi.extend(b), count.extend(k)
-    return np.array(lo), np.array(hi), np.array(count)
+        if len(members):
+            members = members[np.argsort(points[members, 2], kind="stable")]
+            low, high, _ = boxes(points[members], size)
+            lo.extend(low)
+            hi.extend(high)
+    return np.array(lo), np.array(hi)
 
 
 def nbnxm_tests(points, length, i_size, j_size):
@@ -94,8 +96,8 @@ def nbnxm_tests(points, length, i_size, j_size):
     tested whole, i_size x j_size, counted once of its two orders."""
     points = points % length
     columns = max(1, int(length / (j_size * length**3 / len(points)) ** (1 / 3)))
-    lo_i, hi_i, _ = column_clusters(points, length, columns, i_size)
-    lo_j, hi_j, _ = column_clusters(points, length, columns, j_size)
+    lo_i, hi_i = column_clusters(points, length, columns, i_size)
+    lo_j, hi_j = column_clusters(points, length, columns, j_size)
     reach = CUTOFF + (np.linalg.norm(hi_i - lo_i, axis=1).max() + np.linalg.norm(hi_j - lo_j, axis=1).max()) / 2
     centre_i, centre_j = (lo_i + hi_i) / 2, (lo_j + hi_j) / 2
     near = cKDTree(centre_i, boxsize=length).query_ball_tree(cKDTree(centre_j, boxsize=length), reach)
@@ -118,9 +120,11 @@ def main():
         cells = int(length // CUTOFF)
         side = length / cells
         print(f"{n} points, {cells}^3 leaves of {side:.3f} ({n / cells**3:.1f} points each), cutoff {CUTOFF}")
+        neighbour_tests = None
         for bits in (0, 1):
             for i_size, j_size in ((4, 8), (2, 8), (4, 4), (8, 8)):
                 now, left = tests(points, side, cells, i_size, j_size, bits)
+                neighbour_tests = now
                 curve = "Morton order" if bits else "input order "
                 print(
                     f"  {curve}, i-clusters of {i_size}, j-groups of {j_size}: "
@@ -128,7 +132,7 @@ def main():
                 )
         for i_size, j_size in ((4, 4), (4, 8), (8, 8)):
             tested = nbnxm_tests(points, length, i_size, j_size)
-            print(f"  nbnxm's clusters, {i_size} x {j_size}: {tested} tests (the leaves' neighbours: {now})")
+            print(f"  nbnxm's clusters, {i_size} x {j_size}: {tested} tests (the leaves' neighbours: {neighbour_tests})")
 
 
 if __name__ == "__main__":
