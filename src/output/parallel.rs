@@ -53,43 +53,11 @@ pub(crate) fn thread_count(options: &Options, points: usize) -> usize {
     }
 }
 
-/// The threads a call runs on: rayon's global pool when it has the threads asked for, else a
-/// pool of that size kept for the next calls.
-#[derive(Debug, Default)]
-pub(crate) struct Pool(Option<(usize, rayon::ThreadPool)>);
-
-impl Pool {
-    /// Runs the whole call `work` on one thread of a pool of `threads` (on the calling thread
-    /// when `threads` is 1), so that each parallel phase inside it splits from a pool thread.
-    /// Started from outside the pool, every phase would be injected into it and the caller put
-    /// to sleep until the phase ends: a wake-up of the pool and of the caller per phase.
-    pub fn run<R: Send>(&mut self, threads: usize, work: impl FnOnce() -> R + Send) -> R {
-        let in_pool = rayon::current_thread_index().is_some();
-        if threads <= 1 || in_pool && rayon::current_num_threads() == threads {
-            return work();
-        }
-        if !in_pool && threads == rayon::current_num_threads() {
-            return rayon::scope(|_| work());
-        }
-        if self.0.as_ref().map(|(n, _)| *n) != Some(threads) {
-            // Threads the system refuses to start: the call runs on the calling thread, its
-            // phases on rayon's global pool.
-            let Ok(built) = rayon::ThreadPoolBuilder::new().num_threads(threads).build() else {
-                self.0 = None;
-                return work();
-            };
-            self.0 = Some((threads, built));
-        }
-        match &self.0 {
-            Some((_, built)) => built.install(work),
-            None => work(),
-        }
-    }
-}
-
-/// The chunk buffers and the rows per item of the last runs, kept for the next calls.
+/// A pool of the size the last call asked for (when it is not rayon's global one), the chunk
+/// buffers and the rows per item of the last runs, kept for the next calls.
 #[derive(Debug, Default)]
 pub(crate) struct Parallel {
+    pool: Option<(usize, rayon::ThreadPool)>,
     /// Chunk buffers kept for the next run: one per thread, and those that waited.
     buffers: Vec<PairBuffers>,
     /// (rows, items) of the last run of each kind of work.
@@ -97,6 +65,15 @@ pub(crate) struct Parallel {
 }
 
 impl Parallel {
+    /// Runs `work` on the calling thread when `threads` is 1, on rayon's global pool when it
+    /// has `threads` threads, else on a pool of that size kept for the next calls.
+    pub fn install(&mut self, threads: usize, work: impl FnOnce() + Send) {
+        if threads <= 1 {
+            return work();
+        }
+        install(&mut self.pool, threads, work)
+    }
+
     /// Items per chunk of this kind of work for rows of `row_bytes`, from the rows per item of
     /// its last run. Chunks need not be the same from call to call: the list is the same
     /// whatever they are (ranges appended in order).
@@ -108,9 +85,9 @@ impl Parallel {
         (CHUNK_BYTES / row_bytes * items / rows).clamp(chunking.fewest, chunking.most)
     }
 
-    /// Runs `work` over `ranges` (that cover `items` points or candidates) on the `threads`
-    /// threads of the current pool ([`Pool::run`]) and appends what it finds to `out` in the
-    /// order of the ranges, whatever the thread count.
+    /// Runs `work` over `ranges` (that cover `items` points or candidates) on `threads`
+    /// threads and appends what it finds to `out` in the order of the ranges, whatever the
+    /// thread count.
     ///
     /// Threads take the ranges in order, each with a state from `states` (made by `Default`
     /// when there are too few; all are put back) and a buffer of one chunk. A finished chunk
@@ -201,7 +178,9 @@ impl Parallel {
             }
             lock(&shared_states).push(state);
         };
-        rayon::broadcast(|_| worker());
+        install(&mut self.pool, threads, || {
+            rayon::broadcast(|_| worker());
+        });
         let order = order.into_inner().unwrap_or_else(PoisonError::into_inner);
         let mut buffers = free.into_inner().unwrap_or_else(PoisonError::into_inner);
         // Chunks still waiting after a failure.
@@ -356,6 +335,24 @@ impl Drop for StopOnPanic<'_, '_> {
 /// reaches the caller through rayon.
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+fn install(pool: &mut Option<(usize, rayon::ThreadPool)>, threads: usize, work: impl FnOnce() + Send) {
+    if threads == rayon::current_num_threads() {
+        return work();
+    }
+    if pool.as_ref().map(|(n, _)| *n) != Some(threads) {
+        // Threads the system refuses to start: the call runs on rayon's global pool instead.
+        let Ok(built) = rayon::ThreadPoolBuilder::new().num_threads(threads).build() else {
+            *pool = None;
+            return work();
+        };
+        *pool = Some((threads, built));
+    }
+    match pool {
+        Some((_, built)) => built.install(work),
+        None => work(),
+    }
 }
 
 /// Contiguous leaf ranges of about `per_chunk` points each, from the leaf starts of points
