@@ -6,7 +6,7 @@ use crate::options::Options;
 use crate::output::list::{PairBuffers, RowSlots};
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Condvar, Mutex, MutexGuard, PoisonError};
+use std::sync::{Condvar, Mutex, MutexGuard, OnceLock, PoisonError};
 
 /// Bytes of rows one parallel chunk should find: a chunk's buffer stays in the core's cache
 /// until it is appended, and the buffers held at once stay small beside the search itself.
@@ -46,11 +46,18 @@ pub(crate) fn thread_count(options: &Options, points: usize) -> usize {
     if points < PARALLEL_POINTS {
         return 1;
     }
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cores = cores();
     match options.n_threads {
         0 => rayon::current_num_threads(),
         n => n.min(MAX_THREADS_PER_CORE * cores),
     }
+}
+
+/// The cores this process may run on, asked of the system once: the answer reads the affinity
+/// mask and the cgroup's quota files, 39 us a time here, and a call asked it three times.
+fn cores() -> usize {
+    static CORES: OnceLock<usize> = OnceLock::new();
+    *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
 /// A pool of the size the last call asked for (when it is not rayon's global one), the chunk
