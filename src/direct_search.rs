@@ -152,13 +152,8 @@ impl DirectSearch {
             return Ok(form);
         }
         self.plan = None;
-        let binning = &mut self.binning;
-        let mut binned = Ok(());
-        self.parallel.install(threads, || {
-            let (cutoff, inclusive, divisions) = (options.cutoff, options.inclusive, options.leaf_divisions);
-            binned = binning.prepare(points, simbox, cutoff, inclusive, divisions, 1, threads > 1);
-        });
-        binned?;
+        let (cutoff, inclusive, divisions) = (options.cutoff, options.inclusive, options.leaf_divisions);
+        self.binning.prepare(points, simbox, cutoff, inclusive, divisions, 1, threads > 1)?;
         let brute_force = match options.algorithm {
             Algorithm::BruteForce => true,
             Algorithm::Auto => auto_brute_force(&self.binning),
@@ -177,38 +172,35 @@ impl DirectSearch {
             let counted = mergeable
                 && matches!(options.algorithm, Algorithm::Grid | Algorithm::Auto)
                 && few_grid_cells(&self.binning).is_some();
-            let (morton, grid, binning, merged) = (&mut self.morton, &mut self.grid, &mut self.binning, &mut merged);
+            let (morton, grid, binning) = (&mut self.morton, &mut self.grid, &mut self.binning);
             let owned = owned_points(binning.wrapped.len(), options.ghosts);
-            self.parallel.install(threads, || {
-                // The octree's leaves may take boxes, which make wider leaves pay; the grid's
-                // cells do not (AUTO runs the octree where the leaves merge most).
-                let shape = MergeShape::of(binning, options.algorithm != Algorithm::Grid);
-                let counted_levels = if counted { grid.sparse_levels(binning, &shape) } else { 0 };
-                // AUTO's choice made now (merging only lowers the cell count) tells whether
-                // the octree, the one user of the sort, may run.
-                let sorted = !counted
-                    || options.algorithm == Algorithm::Auto
-                        && matches!(auto_cells(binning, counted_levels), Cells::Octree);
+            // The octree's leaves may take boxes, which make wider leaves pay; the grid's
+            // cells do not (AUTO runs the octree where the leaves merge most).
+            let shape = MergeShape::of(binning, options.algorithm != Algorithm::Grid);
+            let counted_levels = if counted { grid.sparse_levels(binning, &shape) } else { 0 };
+            // AUTO's choice made now (merging only lowers the cell count) tells whether
+            // the octree, the one user of the sort, may run.
+            let sorted = !counted
+                || options.algorithm == Algorithm::Auto && matches!(auto_cells(binning, counted_levels), Cells::Octree);
+            if sorted {
+                morton.sort(&binning.coords, binning.dims, threads > 1);
+            }
+            let levels = if counted {
+                counted_levels
+            } else if mergeable {
+                morton.sparse_levels(&shape)
+            } else {
+                0
+            };
+            merged = levels;
+            if levels > 0 {
+                binning.coarsen(levels);
                 if sorted {
-                    morton.sort(&binning.coords, binning.dims, threads > 1);
+                    // Within a merged leaf, owned points come before ghosts, as the
+                    // leaf loop needs.
+                    morton.coarsen(levels, binning.dims, owned);
                 }
-                let levels = if counted {
-                    counted_levels
-                } else if mergeable {
-                    morton.sparse_levels(&shape)
-                } else {
-                    0
-                };
-                *merged = levels;
-                if levels > 0 {
-                    binning.coarsen(levels);
-                    if sorted {
-                        // Within a merged leaf, owned points come before ghosts, as the
-                        // leaf loop needs.
-                        morton.coarsen(levels, binning.dims, owned);
-                    }
-                }
-            });
+            }
         }
         let cells = match options.algorithm {
             Algorithm::Grid => Cells::Grid(grid_cells(&self.binning)?),
@@ -245,13 +237,9 @@ impl DirectSearch {
         plan.levels_of(&self.reach, &mut self.point_level);
         let (binning, morton, level) = (&mut self.binning, &mut self.morton, &mut self.point_level);
         let owned = owned_points(points.len(), options.ghosts);
-        let mut binned = false;
-        self.parallel.install(threads, || {
-            let tile = 1 << (plan.levels - 1);
-            binned = binning.prepare(points, simbox, plan.leaf_cutoff, options.inclusive, 1, tile, threads > 1).is_ok();
-            if !binned {
-                return;
-            }
+        let tile = 1 << (plan.levels - 1);
+        let binned = binning.prepare(points, simbox, plan.leaf_cutoff, options.inclusive, 1, tile, threads > 1).is_ok();
+        if binned {
             morton.sort(&binning.coords, binning.dims, threads > 1);
             // Leaves too sparse to pay for their lookups merge, as in the one-level octree.
             let merged = if morton.whole_keys() { plan.sparse_levels(&morton.order, morton.keys(), level) } else { 0 };
@@ -260,7 +248,7 @@ impl DirectSearch {
                 binning.coarsen(merged);
                 morton.coarsen(merged, binning.dims, owned);
             }
-        });
+        }
         if !binned || !self.morton.whole_keys() {
             // Leaves of the finest level too many for the extent, or a cube deeper than the
             // keys: the one-level search (which reports the input's errors, if any).
@@ -290,8 +278,7 @@ impl DirectSearch {
                 let (levels, morton, reach, level) = (&mut self.levels, &self.morton, &self.reach, &self.point_level);
                 let owned = rule.owned;
                 let cutoffs = cutoffs.expect("levels are planned for cutoffs per pair");
-                self.parallel
-                    .install(threads, || levels.build(b, morton, plan, cutoffs, reach, level, owned, threads > 1));
+                levels.build(b, morton, plan, cutoffs, reach, level, owned, threads > 1);
                 let rule = rule.with_sorted(self.levels.sorted_cutoffs());
                 leaf_pairs(b, &self.levels, rule, threads, &mut self.neighborhoods, &mut self.parallel, out)
             }
@@ -305,13 +292,11 @@ impl DirectSearch {
                 (search_per_particle(b, &mut self.grid_chains, &mut self.next, &mut rule.sink(out)), 0)
             }
             Form::LeafPairs(Cells::Octree) => {
-                let (octree, morton) = (&mut self.octree, &self.morton);
-                self.parallel.install(threads, || octree.build(b, morton, threads > 1));
+                self.octree.build(b, &self.morton, threads > 1);
                 leaf_pairs(b, &self.octree, rule, threads, &mut self.neighborhoods, &mut self.parallel, out)
             }
             Form::LeafPairs(Cells::Grid(cells)) => {
-                let grid = &mut self.grid;
-                self.parallel.install(threads, || grid.build(b, cells, threads > 1));
+                self.grid.build(b, cells, threads > 1);
                 leaf_pairs(b, &self.grid, rule, threads, &mut self.neighborhoods, &mut self.parallel, out)
             }
         }
@@ -369,7 +354,7 @@ fn leaf_pairs<L: LeafSet, D: Destination>(
             let work = |range: &Range<usize>, neighborhood: &mut Neighborhood, buffer: &mut PairBuffers| {
                 let _ = search_leaves(binning, set, rule.owned, range.clone(), neighborhood, &mut rule.sink(buffer));
             };
-            parallel.run_chunks(threads, (LEAF_CHUNKS, points), &ranges, neighborhoods, buffers, work);
+            parallel.run_chunks((LEAF_CHUNKS, points), &ranges, neighborhoods, buffers, work);
             let scratch = parallel.chunk_bytes()
                 + neighborhoods.iter().map(Neighborhood::bytes).sum::<usize>()
                 + vec_bytes(neighborhoods);

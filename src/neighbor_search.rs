@@ -8,6 +8,7 @@ use crate::geometry::simulation_box::SimulationBox;
 use crate::options::Options;
 use crate::output::layout::arrange;
 use crate::output::list::{NeighborList, Pair, VisitorSink};
+use crate::output::parallel::{thread_count, Pool};
 use crate::output::verlet::Verlet;
 use std::ops::ControlFlow;
 
@@ -31,6 +32,7 @@ pub struct NeighborSearch {
     list: NeighborList,
     verlet: Verlet,
     builds: u64,
+    pool: Pool,
 }
 
 impl NeighborSearch {
@@ -140,7 +142,32 @@ impl NeighborSearch {
         options: &Options,
         cutoffs: Option<&CutoffRule>,
     ) -> Result<&NeighborList, Error> {
-        let filled = if options.skin == 0.0 {
+        // The whole call runs on its pool, and its parallel phases split from there.
+        let mut pool = std::mem::take(&mut self.pool);
+        let filled = pool.run(thread_count(options, points.len()), || self.fill(points, simbox, options, cutoffs));
+        self.pool = pool;
+        if let Err(error) = filled {
+            if matches!(error, Error::TooManyPairs { .. } | Error::OutOfMemory { .. }) {
+                // The rows were emptied while being filled: so is the per-atom form.
+                self.list.offsets.clear();
+                self.list.neighbors.clear();
+            }
+            return Err(error);
+        }
+        arrange(&mut self.list, options.layout, points.len(), options.return_shifts)?;
+        Ok(&self.list)
+    }
+
+    /// The list of a valid call: a direct search, or the Verlet candidates brought up to date
+    /// and filtered.
+    fn fill(
+        &mut self,
+        points: &[[f64; 3]],
+        simbox: &SimulationBox,
+        options: &Options,
+        cutoffs: Option<&CutoffRule>,
+    ) -> Result<(), Error> {
+        if options.skin == 0.0 {
             self.verlet = Verlet::default();
             let filled = self.direct.search_into(points, simbox, options, cutoffs, &mut self.list);
             if filled.is_ok() {
@@ -153,17 +180,7 @@ impl NeighborSearch {
                 let parallel = &mut self.direct.parallel;
                 self.verlet.filter_into_list(points, options, cutoffs, rebuilt, parallel, &mut self.list)
             })
-        };
-        if let Err(error) = filled {
-            if matches!(error, Error::TooManyPairs { .. } | Error::OutOfMemory { .. }) {
-                // The rows were emptied while being filled: so is the per-atom form.
-                self.list.offsets.clear();
-                self.list.neighbors.clear();
-            }
-            return Err(error);
         }
-        arrange(&mut self.list, options.layout, points.len(), options.return_shifts)?;
-        Ok(&self.list)
     }
 
     /// Number of times cells were built and searched: once per call without a skin, once per

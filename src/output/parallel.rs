@@ -5,7 +5,7 @@ use crate::memory::vec_bytes;
 use crate::options::Options;
 use crate::output::list::{PairBuffers, RowSlots};
 use std::ops::Range;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex, MutexGuard, OnceLock, PoisonError};
 
 /// Bytes of rows one parallel chunk should find: a chunk's buffer stays in the core's cache
@@ -60,11 +60,80 @@ fn cores() -> usize {
     *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
-/// A pool of the size the last call asked for (when it is not rayon's global one), the chunk
-/// buffers and the rows per item of the last runs, kept for the next calls.
+/// The threads a call runs on: rayon's global pool when it has the threads asked for, else a
+/// pool of that size kept for the next calls.
+#[derive(Debug, Default)]
+pub(crate) struct Pool(Option<(usize, rayon::ThreadPool)>);
+
+impl Pool {
+    /// Runs the whole call `work` on a pool of `threads` (on the calling thread when `threads`
+    /// is 1), so that each parallel phase inside it splits from a pool thread and finds the
+    /// others awake.
+    ///
+    /// `work` runs on the pool's first thread, and the others spin until it returns, taking
+    /// the pool's work as it comes ([`rayon::yield_now`]). Between two phases an idle rayon
+    /// thread falls asleep after a few dozen yields, and waking it took 50-100 us here, in
+    /// each of the call's five parallel phases (the caller, outside the pool, slept and was
+    /// woken as often). Threads spin only when the pool has no more threads than cores; more
+    /// share the cores with the first one. Called from a pool of `threads`, `work` runs there,
+    /// on the calling thread, beside whatever else that pool runs.
+    pub fn run<R: Send>(&mut self, threads: usize, work: impl FnOnce() -> R + Send) -> R {
+        if threads <= 1 || rayon::current_thread_index().is_some() && rayon::current_num_threads() == threads {
+            return work();
+        }
+        let global = rayon::current_thread_index().is_none() && rayon::current_num_threads() == threads;
+        if !global && self.0.as_ref().map(|(n, _)| *n) != Some(threads) {
+            // Threads the system refuses to start: the call runs on the calling thread, its
+            // phases on rayon's global pool.
+            let Ok(built) = rayon::ThreadPoolBuilder::new().num_threads(threads).build() else {
+                self.0 = None;
+                return work();
+            };
+            self.0 = Some((threads, built));
+        }
+        let pool = if global { None } else { self.0.as_ref().map(|(_, built)| built) };
+        if threads > cores() {
+            return match pool {
+                Some(built) => built.install(work),
+                None => rayon::scope(|_| work()),
+            };
+        }
+        let (work, result, done) = (Mutex::new(Some(work)), Mutex::new(None), AtomicBool::new(false));
+        let thread = |context: rayon::BroadcastContext| {
+            if context.index() == 0 {
+                // Set even if `work` panics: the panic then reaches the caller through rayon.
+                let _done = SetOnDrop(&done);
+                let work = lock(&work).take().expect("one thread runs the call");
+                *lock(&result) = Some(work());
+            } else {
+                while !done.load(Ordering::Acquire) {
+                    if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                        std::hint::spin_loop();
+                    }
+                }
+            }
+        };
+        match pool {
+            Some(built) => built.broadcast(thread),
+            None => rayon::broadcast(thread),
+        };
+        let result = result.into_inner().unwrap_or_else(PoisonError::into_inner);
+        result.expect("the first thread ran the call")
+    }
+}
+
+/// Sets its flag when dropped.
+struct SetOnDrop<'a>(&'a AtomicBool);
+
+impl Drop for SetOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Release);
+    }
+}
+
+/// The chunk buffers and the rows per item of the last runs, kept for the next calls.
 #[derive(Debug, Default)]
 pub(crate) struct Parallel {
-    pool: Option<(usize, rayon::ThreadPool)>,
     /// Chunk buffers kept for the next run: one per thread, and those that waited.
     buffers: Vec<PairBuffers>,
     /// (rows, items) of the last run of each kind of work.
@@ -72,15 +141,6 @@ pub(crate) struct Parallel {
 }
 
 impl Parallel {
-    /// Runs `work` on the calling thread when `threads` is 1, on rayon's global pool when it
-    /// has `threads` threads, else on a pool of that size kept for the next calls.
-    pub fn install(&mut self, threads: usize, work: impl FnOnce() + Send) {
-        if threads <= 1 {
-            return work();
-        }
-        install(&mut self.pool, threads, work)
-    }
-
     /// Items per chunk of this kind of work for rows of `row_bytes`, from the rows per item of
     /// its last run. Chunks need not be the same from call to call: the list is the same
     /// whatever they are (ranges appended in order).
@@ -92,9 +152,9 @@ impl Parallel {
         (CHUNK_BYTES / row_bytes * items / rows).clamp(chunking.fewest, chunking.most)
     }
 
-    /// Runs `work` over `ranges` (that cover `items` points or candidates) on `threads`
-    /// threads and appends what it finds to `out` in the order of the ranges, whatever the
-    /// thread count.
+    /// Runs `work` over `ranges` (that cover `items` points or candidates) on the threads of
+    /// the current pool (the call's, [`Pool::run`]) and appends what it finds to `out` in the
+    /// order of the ranges, whatever the thread count.
     ///
     /// Threads take the ranges in order, each with a state from `states` (made by `Default`
     /// when there are too few; all are put back) and a buffer of one chunk. A finished chunk
@@ -112,13 +172,15 @@ impl Parallel {
     /// or past the limit, or a growth of the list that would, sets `out.failure`.
     pub fn run_chunks<R: Sync, C: Default + Send>(
         &mut self,
-        threads: usize,
         (chunking, items): (Chunking, usize),
         ranges: &[R],
         states: &mut Vec<C>,
         out: &mut PairBuffers,
         work: impl Fn(&R, &mut C, &mut PairBuffers) + Sync,
     ) {
+        // The pool's threads are the call's (or rayon's global ones, where the call's could
+        // not be started): the rules below hold for as many as run.
+        let threads = rayon::current_num_threads();
         let wanted = out.wanted;
         let rows = out.len();
         let slots = out.slots();
@@ -185,9 +247,7 @@ impl Parallel {
             }
             lock(&shared_states).push(state);
         };
-        install(&mut self.pool, threads, || {
-            rayon::broadcast(|_| worker());
-        });
+        rayon::broadcast(|_| worker());
         let order = order.into_inner().unwrap_or_else(PoisonError::into_inner);
         let mut buffers = free.into_inner().unwrap_or_else(PoisonError::into_inner);
         // Chunks still waiting after a failure.
@@ -342,24 +402,6 @@ impl Drop for StopOnPanic<'_, '_> {
 /// reaches the caller through rayon.
 fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(PoisonError::into_inner)
-}
-
-fn install(pool: &mut Option<(usize, rayon::ThreadPool)>, threads: usize, work: impl FnOnce() + Send) {
-    if threads == rayon::current_num_threads() {
-        return work();
-    }
-    if pool.as_ref().map(|(n, _)| *n) != Some(threads) {
-        // Threads the system refuses to start: the call runs on rayon's global pool instead.
-        let Ok(built) = rayon::ThreadPoolBuilder::new().num_threads(threads).build() else {
-            *pool = None;
-            return work();
-        };
-        *pool = Some((threads, built));
-    }
-    match pool {
-        Some((_, built)) => built.install(work),
-        None => work(),
-    }
 }
 
 /// Contiguous leaf ranges of about `per_chunk` points each, from the leaf starts of points

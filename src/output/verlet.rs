@@ -121,14 +121,7 @@ impl Verlet {
             let work = |range: &Range<usize>, _: &mut (), buffer: &mut PairBuffers| {
                 let _ = self.filter(points, options, cutoffs, range.clone(), buffer);
             };
-            parallel.run_chunks(
-                threads,
-                (FILTER_CHUNKS, candidates),
-                &ranges,
-                &mut Vec::new(),
-                &mut list.buffers,
-                work,
-            );
+            parallel.run_chunks((FILTER_CHUNKS, candidates), &ranges, &mut Vec::new(), &mut list.buffers, work);
             chunk_bytes = parallel.chunk_bytes();
         }
         if let Some(failure) = list.buffers.failure.take() {
