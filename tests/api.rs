@@ -240,6 +240,43 @@ fn one_and_two_threads_give_the_same_list() {
     assert_eq!(keys(&neighbor_list(&points, &simbox, &o).unwrap()), keys(first));
 }
 
+/// A call runs on a pool of its threads, the first running the call and the others taking its
+/// phases' work: the same list from inside a rayon pool (of its size, then of another), on more
+/// threads than cores, from several callers at once, and call after call of one search.
+#[test]
+fn calls_on_every_kind_of_pool_give_the_one_thread_list() {
+    use rayon::prelude::*;
+    let points = random_points(20_000, 27.0, 8);
+    let simbox = SimulationBox::cubic(27.0);
+    let options = |n_threads| Options::new(2.5).algorithm(Algorithm::Grid).n_threads(n_threads).return_vectors(true);
+    let want = neighbor_list(&points, &simbox, &options(1)).unwrap();
+    assert!(want.len() > 300_000, "{}", want.len());
+    let same = |list: &octocell::NeighborList, how: &str| {
+        assert_eq!(list.pairs(), want.pairs(), "{how}");
+        assert_eq!(list.vectors(), want.vectors(), "{how}");
+    };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    for n_threads in [3, 2, 4 * cores] {
+        let list = pool.install(|| neighbor_list(&points, &simbox, &options(n_threads)).unwrap());
+        same(&list, &format!("{n_threads} threads from a pool of 3"));
+    }
+    let lists: Vec<_> = (0..4).into_par_iter().map(|_| neighbor_list(&points, &simbox, &options(2)).unwrap()).collect();
+    lists.iter().for_each(|list| same(list, "4 calls at once"));
+    let callers: Vec<_> = (0..3)
+        .map(|_| {
+            std::thread::spawn({
+                let points = points.clone();
+                move || neighbor_list(&points, &simbox, &options(2)).unwrap()
+            })
+        })
+        .collect();
+    callers.into_iter().for_each(|c| same(&c.join().unwrap(), "3 threads calling at once"));
+    let mut search = NeighborSearch::new();
+    same(search.compute(&points, &simbox, &options(2)).unwrap(), "a kept search");
+    same(search.compute(&points, &simbox, &options(2)).unwrap(), "a kept search, again");
+}
+
 /// Leaves of a half, a third, a quarter of the cutoff (LAMMPS bins at half): the same pairs
 /// for every form, in open, periodic and triclinic boxes, with fewer distance tests.
 #[test]
