@@ -9,6 +9,7 @@ use crate::cells::sorted_points::{collect_half_neighbors, LeafSet, SortedPoints}
 use crate::error::Error;
 use crate::geometry::binning::Binning;
 use crate::memory::{resize_exact, vec_bytes};
+use rayon::prelude::*;
 use std::ops::ControlFlow;
 
 /// Most cells the dense grid may allocate (1 GiB of `u32` cell heads).
@@ -41,6 +42,9 @@ fn coordinates(dims: [u32; 3], cell: usize) -> [u32; 3] {
     [(cell % nx) as u32, ((cell / nx) % ny) as u32, (cell / (nx * ny)) as u32]
 }
 
+/// Points per chunk of the cell indices computed on several threads.
+const CELL_CHUNK: usize = 8192;
+
 /// The levels `sparse_levels` counts: unmerged, and each merge it may choose.
 const LEVELS: usize = MAX_COARSENING + 1;
 
@@ -62,7 +66,8 @@ pub(crate) struct Grid {
 }
 
 impl Grid {
-    /// `parallel` lets the points' columns be filled on rayon's threads.
+    /// `parallel` lets the cell indices, the sort and the points' columns run on rayon's
+    /// threads.
     pub fn build(&mut self, binning: &Binning, cells: usize, parallel: bool) {
         self.dims = binning.dims;
         let dims = self.dims.map(|d| d as isize);
@@ -73,8 +78,14 @@ impl Grid {
         }));
         self.faces = StencilFaces::new(binning);
         resize_exact(&mut self.cell, binning.coords.len(), 0);
-        for (c, coord) in self.cell.iter_mut().zip(&binning.coords) {
-            *c = linear(self.dims, *coord) as u32;
+        let dims = self.dims;
+        let cells_of = |(cell, coords): (&mut [u32], &[[u32; 3]])| {
+            cell.iter_mut().zip(coords).for_each(|(c, coord)| *c = linear(dims, *coord) as u32);
+        };
+        if parallel {
+            self.cell.par_chunks_mut(CELL_CHUNK).zip(binning.coords.par_chunks(CELL_CHUNK)).for_each(cells_of);
+        } else {
+            cells_of((&mut self.cell, &binning.coords));
         }
         self.sorted.sort(binning, &self.cell, cells, parallel);
     }

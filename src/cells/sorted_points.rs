@@ -12,12 +12,23 @@ pub(crate) const PADDING: usize = 2 * LANES;
 use rayon::prelude::*;
 use std::ops::{ControlFlow, Range};
 
+/// From this many points the counting sort runs on the threads of a parallel call.
+const PARALLEL_SORT_POINTS: usize = 1 << 14;
+
+/// The order column the blocks of `sort_blocks` scatter into, shared by the threads.
+struct Order(*mut u32);
+// SAFETY: the threads write disjoint slots (see `sort_blocks`).
+#[allow(unsafe_code)]
+unsafe impl Sync for Order {}
+
 /// Points sorted by leaf: leaf `c` holds sorted slots `start[c]..start[c + 1]`.
 #[derive(Debug, Default)]
 pub(crate) struct SortedPoints {
     pub start: Vec<u32>,
     /// Original index of each sorted slot.
     pub order: Vec<u32>,
+    /// Scratch of the parallel counting sort: each block's next slot in each cell.
+    block_slots: Vec<u32>,
     /// The coordinate columns, with `PADDING` entries of NaN (never within a cutoff) past the
     /// last point: a short run of a leaf can be tested in a fixed number of lanes straight
     /// from them.
@@ -98,18 +109,26 @@ impl Bounds {
 
 impl SortedPoints {
     /// Counting sort of the binned points by `cell[i]` (values below `cells`); within a cell
-    /// the points keep their input order. `parallel` as in [`gather`](Self::gather).
+    /// the points keep their input order. `parallel` lets the sort and the columns run on
+    /// rayon's threads.
     pub fn sort(&mut self, binning: &Binning, cell: &[u32], cells: usize, parallel: bool) {
         let n = cell.len();
         self.start.clear();
         self.start.resize(cells + 1, 0);
+        resize_exact(&mut self.order, n, 0);
+        let blocks = rayon::current_num_threads();
+        // Its blocks' counts are summed on one thread: it pays where the cells are few beside
+        // the points (a dense grid), not for leaves of one or two points (a gas's octree).
+        if parallel && n >= PARALLEL_SORT_POINTS && blocks * cells <= n / 4 {
+            self.sort_blocks(cell, cells, blocks);
+            return self.fill_columns(binning, parallel);
+        }
         for &c in cell {
             self.start[c as usize + 1] += 1;
         }
         for c in 0..cells {
             self.start[c + 1] += self.start[c];
         }
-        resize_exact(&mut self.order, n, 0);
         // Each cell filled in input order, `start[c]` the cursor, restored after.
         for (i, &c) in cell.iter().enumerate() {
             let slot = &mut self.start[c as usize];
@@ -121,6 +140,44 @@ impl SortedPoints {
         }
         self.start[0] = 0;
         self.fill_columns(binning, parallel);
+    }
+
+    /// The counting sort of `sort` in `blocks` contiguous blocks of the points, on rayon's
+    /// threads: each block counts its points per cell, the counts become each block's first
+    /// slot in each cell (the blocks in input order within a cell: the order of the one-thread
+    /// sort), and each block places its points. Its counts are `blocks` times the cells.
+    fn sort_blocks(&mut self, cell: &[u32], cells: usize, blocks: usize) {
+        let per_block = cell.len().div_ceil(blocks);
+        resize_exact(&mut self.block_slots, blocks * cells, 0);
+        let counts = self.block_slots.par_chunks_mut(cells).zip(cell.par_chunks(per_block));
+        counts.for_each(|(counts, cell)| {
+            counts.fill(0);
+            cell.iter().for_each(|&c| counts[c as usize] += 1);
+        });
+        let mut next = 0;
+        for c in 0..cells {
+            self.start[c] = next;
+            for b in 0..blocks {
+                let slot = &mut self.block_slots[b * cells + c];
+                (next, *slot) = (next + *slot, next);
+            }
+        }
+        self.start[cells] = next;
+        let order = Order(self.order.as_mut_ptr());
+        let blocks = self.block_slots.par_chunks_mut(cells).zip(cell.par_chunks(per_block)).enumerate();
+        blocks.for_each(|(b, (slots, cell))| {
+            let order = &order;
+            for (k, &c) in cell.iter().enumerate() {
+                let slot = &mut slots[c as usize];
+                // SAFETY: the (cell, block) ranges of slots partition 0..n, each block writes
+                // only its own, and `slot` stays inside it.
+                #[allow(unsafe_code)]
+                unsafe {
+                    order.0.add(*slot as usize).write((b * per_block + k) as u32)
+                };
+                *slot += 1;
+            }
+        });
     }
 
     /// Takes points already sorted: `order[s]` is the point of sorted slot s, and `start`
@@ -307,6 +364,7 @@ impl SortedPoints {
     /// Bytes of the per-point arrays (the `start` array is counted with the cells).
     pub fn point_bytes(&self) -> usize {
         vec_bytes(&self.order)
+            + vec_bytes(&self.block_slots)
             + vec_bytes(&self.x)
             + vec_bytes(&self.y)
             + vec_bytes(&self.z)
