@@ -1,6 +1,7 @@
 //! Every instruction-set path of the distance tests (AVX-512, AVX2, portable: those this CPU
 //! has) gives the same list, row for row and bit for bit, on dense, sparse, triclinic and open
-//! systems, half and full, strict and inclusive. One test in its own binary: the cap it sets
+//! systems, half and full, strict and inclusive, with every choice of columns (a list of pairs
+//! and shifts alone is written in lanes on AVX-512). One test in its own binary: the cap it sets
 //! holds for the whole process.
 
 use octocell::{Algorithm, NeighborList, NeighborSearch, Options, Simd, SimulationBox};
@@ -17,6 +18,11 @@ fn points_in(rows: [[f64; 3]; 3], n: usize, seed: u64) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// `points` moved by whole and odd multiples of the box side `side`, some far outside it.
+fn outside(points: Vec<[f64; 3]>, side: f64) -> Vec<[f64; 3]> {
+    points.into_iter().enumerate().map(|(k, p)| p.map(|c| c + side * ((k % 7) as f64 - 3.0))).collect()
+}
+
 /// A simple cubic lattice of spacing 1 filling a periodic cube of side 6.
 fn lattice() -> Vec<[f64; 3]> {
     (0..216).map(|k| [(k % 6) as f64, ((k / 6) % 6) as f64, (k / 36) as f64]).collect()
@@ -31,8 +37,8 @@ fn rows(list: &NeighborList) -> Vec<Row> {
         .map(|k| {
             let p = list.pairs()[k];
             let s = list.shifts().map_or([0; 3], |s| s[k]);
-            let d = list.distances().unwrap()[k].to_bits();
-            let v = list.vectors().unwrap()[k].map(f64::to_bits);
+            let d = list.distances().map_or(0, |d| d[k].to_bits());
+            let v = list.vectors().map_or([0; 3], |v| v[k].map(f64::to_bits));
             (p[0], p[1], s, d, v)
         })
         .collect()
@@ -55,16 +61,22 @@ fn every_simd_path_gives_the_same_list_bit_for_bit() {
         ("lattice", lattice(), SimulationBox::cubic(6.0), 1.0),
         // A cutoff above half the box: a leaf meets its own images.
         ("small box", points_in(cube, 60, 5), SimulationBox::new(cube, [true; 3]), 6.0),
+        // Points outside the box: each pair's shift takes the points' images.
+        ("images", outside(points_in(cube, 700, 6), 9.0), SimulationBox::new(cube, [true; 3]), 2.5),
     ];
     for (name, points, simbox, cutoff) in &systems {
         for algorithm in [Algorithm::Octree, Algorithm::Grid] {
-            for (full, inclusive) in [(false, false), (true, false), (false, true)] {
+            let forms = [(false, false), (true, false), (false, true)];
+            // Every column, pairs and shifts alone, and pairs alone.
+            let columns = [(true, true), (true, false), (false, false)];
+            for ((full, inclusive), (shifts, geometry)) in forms.into_iter().flat_map(|f| columns.map(|c| (f, c))) {
                 let options = Options::new(*cutoff)
                     .algorithm(algorithm)
                     .full(full)
                     .inclusive(inclusive)
-                    .return_distances(true)
-                    .return_vectors(true)
+                    .return_shifts(shifts)
+                    .return_distances(geometry)
+                    .return_vectors(geometry)
                     .n_threads(1);
                 let mut lists = Vec::new();
                 for &path in &paths {
@@ -76,7 +88,8 @@ fn every_simd_path_gives_the_same_list_bit_for_bit() {
                 for (path, list) in paths.iter().zip(&lists) {
                     assert!(
                         list == &lists[0],
-                        "{name} {algorithm:?} full {full} inclusive {inclusive}: {path:?} differs"
+                        "{name} {algorithm:?} full {full} inclusive {inclusive} shifts {shifts} geometry \
+                         {geometry}: {path:?} differs"
                     );
                 }
             }
