@@ -134,7 +134,7 @@ impl Binning {
 
         // One pass: the points are finite, their coordinate scale, and the extent of open axes
         // (measured from the lowest point).
-        let Extent { lowest, highest, scale } = extent(points, &basis)?;
+        let Extent { lowest, highest, scale } = extent(points, &basis, parallel)?;
         // The reach of the cutoff; leaves are a `divisions`-th of it.
         let reach_side = cutoff * (1.0 + LEAF_MARGIN_RELATIVE) + LEAF_MARGIN_ABSOLUTE * scale;
         let leaf_side = reach_side / divisions as f64;
@@ -403,10 +403,21 @@ impl Running {
 /// The extent of the points on the open axes of `basis` and their coordinate scale, in one
 /// pass, or the error of the first coordinate that is not finite. Four sets of running values
 /// kept in registers: a single running maximum is a chain of dependent instructions (the
-/// three passes this replaced took a tenth of a sparse search).
-fn extent(points: &[[f64; 3]], basis: &Basis) -> Result<Extent, Error> {
-    let all =
-        if basis.periodic.contains(&false) { running::<true>(points, basis) } else { running::<false>(points, basis) };
+/// three passes this replaced took a tenth of a sparse search). `parallel`: in chunks on the
+/// threads of the current pool, joined after (minima and maxima: the same values in any order).
+fn extent(points: &[[f64; 3]], basis: &Basis, parallel: bool) -> Result<Extent, Error> {
+    let run = |points: &[[f64; 3]]| {
+        if basis.periodic.contains(&false) {
+            running::<true>(points, basis)
+        } else {
+            running::<false>(points, basis)
+        }
+    };
+    let all = if parallel && points.len() >= 4 * PARALLEL_CHUNK {
+        points.par_chunks(PARALLEL_CHUNK).map(run).reduce(|| Running::START, Running::join)
+    } else {
+        run(points)
+    };
     if all.finite.iter().any(|f| f.is_nan()) {
         first_non_finite(points)?;
     }
@@ -449,7 +460,41 @@ fn first_non_finite(points: &[[f64; 3]]) -> Result<(), Error> {
 
 #[cfg(test)]
 mod tests {
-    use super::floor;
+    use super::{extent, floor, Basis, SimulationBox};
+    use crate::error::Error;
+
+    /// The extent measured in chunks on 2 and 3 threads is the one pass's, bit for bit, in
+    /// open, mixed and periodic boxes; and a coordinate that is not finite, anywhere in the
+    /// points, gives the one pass's error (the first such coordinate).
+    #[test]
+    fn extent_in_chunks_is_the_one_pass() {
+        let mut state = 3u64;
+        let mut random = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut points: Vec<[f64; 3]> = (0..50_000).map(|_| [0; 3].map(|_| (random() - 0.3) * 40.0)).collect();
+        let rows = [[30.0, 0.0, 0.0], [4.0, 30.0, 0.0], [0.0, -3.0, 30.0]];
+        let bits = |e: &super::Extent| (e.lowest.map(f64::to_bits), e.highest.map(f64::to_bits), e.scale.to_bits());
+        for periodic in [[false; 3], [true, false, true], [true; 3]] {
+            let basis = Basis::new(&SimulationBox::new(rows, periodic)).expect("a box");
+            let want = extent(&points, &basis, false).expect("finite points");
+            for threads in [2, 3] {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
+                let got = pool.install(|| extent(&points, &basis, true)).expect("finite points");
+                assert_eq!(bits(&got), bits(&want), "{periodic:?} on {threads} threads");
+            }
+        }
+        points[31_000][2] = f64::INFINITY;
+        points[45_000][0] = f64::NAN;
+        let basis = Basis::new(&SimulationBox::open()).expect("a box");
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().expect("a pool");
+        match pool.install(|| extent(&points, &basis, true)) {
+            Err(Error::NonFinitePosition { index: 31_000, axis: 2, .. }) => {}
+            Err(e) => panic!("the first coordinate that is not finite, not {e}"),
+            Ok(_) => panic!("the first coordinate that is not finite, not an extent"),
+        }
+    }
 
     #[test]
     fn floor_is_the_floor_of_libm() {
