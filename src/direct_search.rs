@@ -177,7 +177,7 @@ impl DirectSearch {
             // The octree's leaves may take boxes, which make wider leaves pay; the grid's
             // cells do not (AUTO runs the octree where the leaves merge most).
             let shape = MergeShape::of(binning, options.algorithm != Algorithm::Grid);
-            let counted_levels = if counted { grid.sparse_levels(binning, &shape) } else { 0 };
+            let counted_levels = if counted { grid.sparse_levels(binning, &shape, threads > 1) } else { 0 };
             // AUTO's choice made now (merging only lowers the cell count) tells whether
             // the octree, the one user of the sort, may run.
             let sorted = !counted

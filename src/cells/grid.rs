@@ -57,6 +57,9 @@ pub(crate) struct Grid {
     cell: Vec<u32>,
     /// Points per cell of each level a merge may take (scratch of `sparse_levels`).
     counts: [Vec<u32>; LEVELS],
+    /// Level 0's points per cell of each block of points after the first, counted on the
+    /// threads (scratch of `sparse_levels`).
+    block_counts: Vec<u32>,
     /// The half stencil as offsets of the linear cell index: a cell whose stencil stays
     /// inside the grid (`faces`) finds its neighbours by one addition each, without the
     /// wrap of every coordinate (half of a sparse gas's search went to that).
@@ -104,7 +107,8 @@ impl Grid {
     /// cells are the most, and their counts the slowest.
     ///
     /// [`MortonSort::sparse_levels`]: crate::cells::morton::MortonSort::sparse_levels
-    pub fn sparse_levels(&mut self, binning: &Binning, shape: &MergeShape) -> usize {
+    /// `parallel` lets level 0 be counted in blocks on the threads of the current pool.
+    pub fn sparse_levels(&mut self, binning: &Binning, shape: &MergeShape, parallel: bool) -> usize {
         let depth = cube_depth(binning.dims);
         if binning.coords.is_empty() || !keys_hold(depth) {
             return 0;
@@ -115,7 +119,11 @@ impl Grid {
             // A dense box: level 0 first, whose cost and the merged levels' floors rule out
             // merging without counting them (`cheapest_level`); they are counted, in one pass,
             // only if asked.
-            self.count::<0, 1>(binning, &mut occupancy);
+            if parallel && binning.coords.len() >= 2 * CELL_CHUNK {
+                self.count_level_0_in_blocks(binning, &mut occupancy);
+            } else {
+                self.count::<0, 1>(binning, &mut occupancy);
+            }
             let mut merged = false;
             return cheapest_level(depth, shape, |j| {
                 if j > 0 && !merged {
@@ -170,6 +178,31 @@ impl Grid {
         }
     }
 
+    /// `count::<0, 1>` in blocks of points, one a thread of the current pool, each into its
+    /// own counts, summed after: the same integers.
+    fn count_level_0_in_blocks(&mut self, binning: &Binning, (leaves, squares): &mut ([u64; LEVELS], [u64; LEVELS])) {
+        let (dims, n) = (binning.dims, binning.coords.len());
+        let cells = dims.iter().map(|&d| d as usize).product::<usize>();
+        let blocks = rayon::current_num_threads().clamp(1, n.div_ceil(CELL_CHUNK));
+        resize_exact(&mut self.counts[0], cells, 0);
+        resize_exact(&mut self.block_counts, (blocks - 1) * cells, 0);
+        let mut counts: Vec<&mut [u32]> = vec![&mut self.counts[0][..]];
+        counts.extend(self.block_counts.chunks_mut(cells));
+        counts.into_par_iter().zip(binning.coords.par_chunks(n.div_ceil(blocks))).for_each(|(count, coords)| {
+            count.fill(0);
+            for c in coords {
+                count[linear(dims, *c)] += 1;
+            }
+        });
+        for block in self.block_counts.chunks(cells) {
+            self.counts[0].iter_mut().zip(block).for_each(|(n, m)| *n += m);
+        }
+        for n in &self.counts[0] {
+            leaves[0] += (*n != 0) as u64;
+            squares[0] += *n as u64 * *n as u64;
+        }
+    }
+
     /// The cell heads: the part that follows space.
     pub fn cell_bytes(&self) -> usize {
         vec_bytes(&self.sorted.start)
@@ -180,6 +213,7 @@ impl Grid {
             + self.sorted.point_bytes()
             + vec_bytes(&self.cell)
             + self.counts.iter().map(vec_bytes).sum::<usize>()
+            + vec_bytes(&self.block_counts)
             + vec_bytes(&self.deltas)
     }
 }
@@ -297,7 +331,10 @@ mod tests {
             let shape = MergeShape::of(&binning, boxes);
             let want = every_level_counted(&binning, &shape);
             assert_eq!(morton.sparse_levels(&shape), want, "{case}, boxes {boxes}");
-            assert_eq!(Grid::default().sparse_levels(&binning, &shape), want, "{case}, boxes {boxes}");
+            assert_eq!(Grid::default().sparse_levels(&binning, &shape, false), want, "{case}, boxes {boxes}");
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().expect("a pool");
+            let parallel = pool.install(|| Grid::default().sparse_levels(&binning, &shape, true));
+            assert_eq!(parallel, want, "{case}, boxes {boxes}, in blocks");
             seen[want] += 1;
         }
     }
@@ -326,6 +363,25 @@ mod tests {
             }
         }
         assert!(seen.iter().all(|&s| s > 0), "every level chosen at least once: {seen:?}");
+    }
+
+    /// Level 0 counted in blocks on 1 to 5 threads: the occupied cells and the sum of squared
+    /// counts of the one pass, on dense, sparse and clustered points.
+    #[test]
+    fn level_0_in_blocks_is_the_one_pass() {
+        let mut random = uniform(5);
+        for (n, dims, span) in [(20_000, [9, 9, 9], 9), (40_000, [30, 30, 30], 30), (17_000, [20, 20, 20], 4)] {
+            let coords = (0..n).map(|_| [span; 3].map(&mut random)).collect();
+            let binning = Binning { dims, coords, ..Binning::default() };
+            let mut want = ([0u64; LEVELS], [0u64; LEVELS]);
+            Grid::default().count::<0, 1>(&binning, &mut want);
+            for threads in 1..=5 {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a pool");
+                let mut got = ([0u64; LEVELS], [0u64; LEVELS]);
+                pool.install(|| Grid::default().count_level_0_in_blocks(&binning, &mut got));
+                assert_eq!((got.0[0], got.1[0]), (want.0[0], want.1[0]), "{n} points in {dims:?}, {threads} threads");
+            }
+        }
     }
 
     /// Dense boxes, where the floors rule the merged levels out: the same choice as every
