@@ -81,6 +81,8 @@ mod neighbor_search;
 mod options;
 mod output;
 mod search;
+#[cfg(test)]
+mod test_random;
 
 pub use cells::grid::GRID_CELL_LIMIT;
 pub use cutoffs::PairCutoffs;

@@ -101,11 +101,7 @@ mod tests {
     /// Points spread over a box of `lengths` (boxes of every periodicity, tilted or not), and
     /// the binning at cutoff 1 (a reach of one leaf).
     fn binnings() -> Vec<(Binning, String)> {
-        let mut state = 11u64;
-        let mut random = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut random = crate::test_random::unit_random(11);
         let mut out = Vec::new();
         for periodic in 0..8 {
             let periodic = [0, 1, 2].map(|k| periodic >> k & 1 == 1);

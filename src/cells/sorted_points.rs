@@ -428,11 +428,7 @@ mod tests {
     /// neighbour culled by it holds no pair within the cutoff; and it is exact for two points.
     #[test]
     fn the_gap_of_two_boxes_bounds_every_pair_distance() {
-        let mut state = 5u64;
-        let mut random = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut random = crate::test_random::unit_random(5);
         for case in 0..2000 {
             let n = 1 + case % 4;
             let spread = if case % 3 == 0 { 1e-3 } else { 3.0 };

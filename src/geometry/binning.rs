@@ -468,11 +468,7 @@ mod tests {
     /// points, gives the one pass's error (the first such coordinate).
     #[test]
     fn extent_in_chunks_is_the_one_pass() {
-        let mut state = 3u64;
-        let mut random = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut random = crate::test_random::unit_random(3);
         let mut points: Vec<[f64; 3]> = (0..50_000).map(|_| [0; 3].map(|_| (random() - 0.3) * 40.0)).collect();
         let rows = [[30.0, 0.0, 0.0], [4.0, 30.0, 0.0], [0.0, -3.0, 30.0]];
         let bits = |e: &super::Extent| (e.lowest.map(f64::to_bits), e.highest.map(f64::to_bits), e.scale.to_bits());

@@ -254,11 +254,7 @@ mod tests {
     /// the scalar test of each candidate.
     #[test]
     fn every_path_gives_the_portable_mask() {
-        let mut state = 99u64;
-        let mut random = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut random = crate::test_random::unit_random(99);
         let paths: Vec<Simd> =
             [Simd::Portable, Simd::Avx2, Simd::Avx512].into_iter().filter(|&s| s <= best_available()).collect();
         for round in 0..20000 {

@@ -210,11 +210,7 @@ mod tests {
     /// gives the portable mask.
     #[test]
     fn a_pair_within_the_cutoff_has_its_box_near() {
-        let mut state = 7u64;
-        let mut random = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut random = crate::test_random::unit_random(7);
         let simbox = SimulationBox::new([[40.0, 0.0, 0.0], [7.0, 40.0, 0.0], [-3.0, 5.0, 40.0]], [true; 3]);
         let basis = Basis::new(&simbox).unwrap();
         let mut boxes = NeighborBoxes::default();
