@@ -1,8 +1,8 @@
 //! Every instruction-set path of the distance tests (AVX-512, AVX2, portable: those this CPU
 //! has) gives the same list, row for row and bit for bit, on dense, sparse, triclinic and open
 //! systems, half and full, strict and inclusive, with every choice of columns (a list of pairs
-//! and shifts alone is written in lanes on AVX-512). One test in its own binary: the cap it sets
-//! holds for the whole process.
+//! and shifts alone, or of pairs alone, is written straight into the list's columns). One test
+//! in its own binary: the cap it sets holds for the whole process.
 
 use octocell::{Algorithm, NeighborList, NeighborSearch, Options, Simd, SimulationBox};
 use rand::rngs::StdRng;

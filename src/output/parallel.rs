@@ -74,9 +74,9 @@ impl Pool {
     /// the pool's work as it comes ([`rayon::yield_now`]). Between two phases an idle rayon
     /// thread falls asleep after a few dozen yields, and waking it took 50-100 us here, in
     /// each parallel phase of the call (the binning, the columns, the chunks; the caller,
-    /// outside the pool, slept and was woken as often). Threads spin only when the pool has no more threads than cores; more
-    /// share the cores with the first one. Called from a pool of `threads`, `work` runs there,
-    /// on the calling thread, beside whatever else that pool runs.
+    /// outside the pool, slept and was woken as often). Threads spin only when the pool has no
+    /// more threads than cores; more share the cores with the first one. Called from a pool of
+    /// `threads`, `work` runs there, on the calling thread, beside whatever else that pool runs.
     pub fn run<R: Send>(&mut self, threads: usize, work: impl FnOnce() -> R + Send) -> R {
         if threads <= 1 || rayon::current_thread_index().is_some() && rayon::current_num_threads() == threads {
             return work();
