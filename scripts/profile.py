@@ -78,8 +78,9 @@ def floor_section(timing):
         f"the runs, the masks, the accepted pairs' rows); storing the shifts costs {shift_ns:.2f} ns per pair, "
         f"{shift_ns / (store_ns * 12 / 20):.1f}x writing their bytes in a plain loop. The list lends the leaf loop the room "
         f"after its last row, and each block's pairs are written there directly (`PairSink::spare_rows`). Clusters of 4 with bounding "
-        f"boxes would test {tests / CLUSTER_TESTS:.1f}x fewer candidates, in registers of 4 doubles, half "
-        f"the width of this path's; at 4 x 8, which fills them, no fewer (scripts/cluster_culling.py).", ""]
+        f"boxes would test {tests / CLUSTER_TESTS:.1f}x fewer candidates, in registers of 4 doubles, "
+        + ("half the width of this path's; at 4 x 8, which fills them, no fewer (scripts/cluster_culling.py)."
+           if lanes > 4 else "this path's width (scripts/cluster_culling.py)."), ""]
 
 
 def cpu_ghz():
@@ -129,7 +130,7 @@ def main():
     lines += [f"| {label} | {share:.1f}% |" for label, share in shares.items()]
     lines += [f"| everything else (allocator, kernel, rayon) | {other:.1f}% |", "",
               "The leaf loop's share holds the distance tests (`src/search/lanes.rs`, the path named above), the "
-              "bit masks of accepted candidates, and storing the pairs; the timings above separate the storing "
+              "bit masks of accepted candidates, and storing the pairs; the timings above separate the shifts' storing "
               "by difference.", ""]
     lines += floor_section(timing)
     with open(os.path.join(ROOT, "docs", "profile.md"), "w") as f:

@@ -69,12 +69,9 @@ fn main() {
     println!("pairs stored, no shifts:               {:.2} ms", best[1]);
     println!("visitor, nothing stored:               {:.2} ms ({visited} pairs visited)", best[2]);
     println!("distance tests on the {:?} path", octocell::Simd::detect());
-    println!(
-        "storing the output: {:.2} ms ({:.0}%), of which the shifts {:.2} ms",
-        best[0] - best[2],
-        100.0 * (best[0] - best[2]) / best[0],
-        best[0] - best[1]
-    );
+    // The visitor is not the list's search without its stores (it computes each pair's vector
+    // and calls a closure), so only the shifts' share is read by difference.
+    println!("storing the shifts: {:.2} ms (the first search minus the second)", best[0] - best[1]);
     let bytes = rows * (std::mem::size_of::<[u32; 2]>() + std::mem::size_of::<[i32; 3]>());
     println!(
         "per pair: {:.2} candidates tested, {} bytes written, {:.2} ns (visitor {:.2} ns)",
