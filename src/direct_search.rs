@@ -402,11 +402,7 @@ mod tests {
     /// a dense cube of side 2.4 at its centre, which keeps the gas's leaves from merging:
     /// sparse leaves and full ones in one search.
     fn spread(n: usize, side: f64, seed: u64) -> Vec<[f64; 3]> {
-        let mut state = seed;
-        let mut random = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut random = crate::test_random::unit_random(seed);
         let mut points: Vec<[f64; 3]> = (0..n).map(|_| [0; 3].map(|_| random() * side)).collect();
         points.extend((0..n / 6).map(|_| [0; 3].map(|_| side / 2.0 + 0.05 + 2.4 * random())));
         points

@@ -313,11 +313,8 @@ mod tests {
 
     /// A generator of integers below its argument, from `seed`.
     fn uniform(seed: u64) -> impl FnMut(u32) -> u32 {
-        let mut state = seed;
-        move |below| {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((state >> 33) % below as u64) as u32
-        }
+        let mut next = crate::test_random::random_states(seed);
+        move |below| ((next() >> 33) % below as u64) as u32
     }
 
     /// Both counts, the grid's and the Morton sort's, choose the level of every level counted,

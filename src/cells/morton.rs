@@ -541,13 +541,10 @@ impl MortonSort {
 mod tests {
     use super::*;
 
-    /// A linear congruential generator of 24-bit numbers from `seed`.
+    /// The unit tests' generator (`test_random`), 24 bits of each state.
     fn numbers(seed: u64) -> impl FnMut() -> u32 {
-        let mut state = seed;
-        move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 40) as u32
-        }
+        let mut next = crate::test_random::random_states(seed);
+        move || (next() >> 40) as u32
     }
 
     #[test]

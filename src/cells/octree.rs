@@ -620,11 +620,8 @@ mod tests {
     /// Morton order as the search meets them.
     #[test]
     fn parent_nodes_are_algorithm_2s_neighbours() {
-        let mut state = 5u64;
-        let mut random = move || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 33) as u32 % 32
-        };
+        let mut next = crate::test_random::random_states(5);
+        let mut random = move || (next() >> 33) as u32 % 32;
         let mut t = Octree::default();
         t.reset([32, 32, 32]);
         let mut coords: Vec<[u32; 3]> = (0..300).map(|_| [random(), random(), random()]).collect();

@@ -496,9 +496,9 @@ mod tests {
     fn floor_is_the_floor_of_libm() {
         let mut values = vec![0.0, -0.0, 0.5, -0.5, 1.0, -1.0, 1e-300, -1e-300, 2.5e15, -2.5e15, 1e30, -1e30];
         values.extend([4503599627370495.5, -4503599627370495.5, 4503599627370496.0, 9.3e18, -9.3e18]);
-        let mut state = 99u64;
+        let mut next = crate::test_random::random_states(99);
         for _ in 0..10_000 {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let state = next();
             let unit = (state >> 11) as f64 / (1u64 << 53) as f64;
             values.push((unit - 0.5) * 10f64.powi((state % 40) as i32 - 20));
             values.push(f64::from_bits(state >> 2));
