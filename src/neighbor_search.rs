@@ -128,7 +128,7 @@ impl NeighborSearch {
             self.verlet = Verlet::default();
             self.direct.no_pairs_into(points, simbox, options, &mut self.list)?;
             self.list.rebuilt = true;
-            arrange(&mut self.list, options.layout, points.len(), options.return_shifts)?;
+            arrange(&mut self.list, options.layout, points.len(), options.return_shifts, options.wide_indices)?;
             return Ok(&self.list);
         }
         self.compute_rule(points, simbox, &options.cutoff(rule.largest()), Some(&rule))
@@ -151,10 +151,11 @@ impl NeighborSearch {
                 // The rows were emptied while being filled: so is the per-atom form.
                 self.list.offsets.clear();
                 self.list.neighbors.clear();
+                self.list.wide_neighbors.clear();
             }
             return Err(error);
         }
-        arrange(&mut self.list, options.layout, points.len(), options.return_shifts)?;
+        arrange(&mut self.list, options.layout, points.len(), options.return_shifts, options.wide_indices)?;
         Ok(&self.list)
     }
 

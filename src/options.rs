@@ -163,6 +163,13 @@ pub struct Options {
     /// How the rows are laid out (default [`Layout::Pairs`], in search order). Sorting costs
     /// a radix sort of two counting passes (by j, then by i); the visitor ignores it.
     pub layout: Layout,
+    /// Indices of 64 bits (default false: 32 bits, half the bytes). For front ends whose
+    /// indices are 64-bit (numpy's intp, vesin's `size_t`): the search writes them as it finds
+    /// the rows, where widening a finished list of 32-bit ones is one more pass over memory
+    /// (0.8 ms on the 32,768 liquid, a tenth of its search). The list then has
+    /// [`wide_pairs`](crate::NeighborList::wide_pairs), or in [`Layout::PerAtom`]
+    /// [`wide_neighbors`](crate::NeighborList::wide_neighbors), instead of the 32-bit column.
+    pub wide_indices: bool,
 }
 
 impl Options {
@@ -190,6 +197,7 @@ impl Options {
             newton: false,
             max_pairs: None,
             layout: Layout::Pairs,
+            wide_indices: false,
         }
     }
 }
@@ -238,4 +246,5 @@ setters! {
     ghosts: usize,
     newton: bool,
     layout: Layout,
+    wide_indices: bool,
 }

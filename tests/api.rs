@@ -4,7 +4,9 @@
 mod common;
 
 use common::*;
-use octocell::{neighbor_list, Algorithm, Error, Layout, NeighborSearch, Options, SimulationBox, Traversal};
+use octocell::{
+    neighbor_list, Algorithm, Error, Layout, NeighborList, NeighborSearch, Options, SimulationBox, Traversal,
+};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::ops::ControlFlow;
@@ -364,4 +366,108 @@ fn sorted_and_per_atom_layouts_are_the_pairs_in_order() {
             p[0] += 0.02;
         }
     }
+}
+
+/// A list's rows as 64-bit indices and the other columns, from a list of either width: the
+/// wide columns as they are, the 32-bit ones widened.
+type WideRow = (u64, u64, Option<[i32; 3]>, Option<u64>);
+
+fn wide_rows(list: &NeighborList) -> Vec<WideRow> {
+    let n = list.len();
+    let (i, j): (Vec<u64>, Vec<u64>) = match (list.offsets(), list.wide_pairs()) {
+        (Some(offsets), _) => {
+            let i = (0..offsets.len() - 1).flat_map(|i| (offsets[i]..offsets[i + 1]).map(move |_| i as u64)).collect();
+            let j = match list.wide_neighbors() {
+                Some(wide) => wide.to_vec(),
+                None => list.neighbors().unwrap().iter().map(|&j| j as u64).collect(),
+            };
+            (i, j)
+        }
+        (None, Some(wide)) => wide.iter().map(|p| (p[0], p[1])).unzip(),
+        (None, None) => list.pairs().iter().map(|p| (p[0] as u64, p[1] as u64)).unzip(),
+    };
+    assert_eq!((i.len(), j.len()), (n, n));
+    (0..n).map(|r| (i[r], j[r], list.shifts().map(|s| s[r]), list.distances().map(|d| d[r].to_bits()))).collect()
+}
+
+/// `wide_indices`: the list the 32-bit search gives, row for row, with 64-bit indices, in
+/// every form that writes rows: each algorithm and traversal, half and full, with and without
+/// shifts and distances (the search's two ways of storing a block), the three layouts, a
+/// Verlet list (built, then filtered), ghosts, one and two threads (chunks widened as they are
+/// copied), one search switching width from call to call; and the pairs are the oracle's.
+#[test]
+fn wide_indices_are_the_32_bit_list_widened() {
+    let check = |narrow: &NeighborList, wide: &NeighborList, what: &str| {
+        assert_eq!(wide.len(), narrow.len(), "{what}");
+        assert!(wide.pairs().is_empty() && wide.neighbors().is_none(), "{what}");
+        assert!(narrow.wide_pairs().is_none() && narrow.wide_neighbors().is_none(), "{what}");
+        assert_eq!(wide.offsets(), narrow.offsets(), "{what}");
+        assert_eq!(wide_rows(wide), wide_rows(narrow), "{what}");
+    };
+    let (mut narrow_search, mut wide_search, mut switching) =
+        (NeighborSearch::new(), NeighborSearch::new(), NeighborSearch::new());
+    // A small triclinic system, periodic on two axes.
+    let mut points = random_points(400, 7.0, 31);
+    let simbox = SimulationBox::new([[7.0, 0.0, 0.0], [1.0, 6.5, 0.0], [0.5, -0.3, 7.0]], [true, true, false]);
+    for (algorithm, traversal) in ALL {
+        for (full, shifts, distances) in
+            [(false, true, false), (true, true, false), (false, false, false), (true, true, true)]
+        {
+            for layout in [Layout::Pairs, Layout::SortedPairs, Layout::PerAtom] {
+                for skin in [0.0, 0.4] {
+                    let o = Options::new(2.1)
+                        .algorithm(algorithm)
+                        .traversal(traversal)
+                        .full(full)
+                        .return_shifts(shifts)
+                        .return_distances(distances)
+                        .layout(layout)
+                        .skin(skin);
+                    let what = format!(
+                        "{algorithm:?} {traversal:?} full {full} shifts {shifts} d {distances} {layout:?} skin {skin}"
+                    );
+                    for step in 0..2 {
+                        let narrow = narrow_search.compute(&points, &simbox, &o).unwrap();
+                        let wide = wide_search.compute(&points, &simbox, &o.wide_indices(true)).unwrap();
+                        check(narrow, wide, &format!("{what} step {step}"));
+                        let again = switching.compute(&points, &simbox, &o.wide_indices(step == 0)).unwrap();
+                        assert_eq!(wide_rows(again), wide_rows(narrow), "{what} step {step}, switching");
+                        points[7][0] += 0.05;
+                    }
+                }
+            }
+        }
+    }
+    // The pairs are the oracle's.
+    let o = Options::new(2.1).wide_indices(true);
+    let wide = neighbor_list(&points, &simbox, &o).unwrap();
+    let mut got: Vec<Key> = wide_rows(&wide).iter().map(|r| canonical(r.0 as u32, r.1 as u32, r.2.unwrap())).collect();
+    got.sort();
+    assert_eq!(got, naive_pairs(&points, &simbox, 2.1, false));
+    // Ghosts (an open box), newton off and on.
+    let ghosts = 100;
+    for newton in [false, true] {
+        let o = Options::new(1.8).ghosts(ghosts).newton(newton).full(true);
+        let narrow = neighbor_list(&points, &SimulationBox::open(), &o).unwrap();
+        let wide = neighbor_list(&points, &SimulationBox::open(), &o.wide_indices(true)).unwrap();
+        check(&narrow, &wide, &format!("ghosts, newton {newton}"));
+    }
+    // Two threads: the chunks hold 32-bit rows, widened as they are copied into the list.
+    let points = random_points(40_000, 34.0, 5);
+    let simbox = SimulationBox::cubic(34.0);
+    for (n_threads, skin) in [(1, 0.0), (2, 0.0), (2, 0.3)] {
+        let o = Options::new(2.5).n_threads(n_threads).skin(skin);
+        let narrow = neighbor_list(&points, &simbox, &o).unwrap();
+        assert!(narrow.len() > 1_000_000);
+        let mut search = NeighborSearch::new();
+        for step in 0..2 {
+            let wide = search.compute(&points, &simbox, &o.wide_indices(true)).unwrap();
+            check(&narrow, wide, &format!("{n_threads} threads, skin {skin}, step {step}"));
+        }
+    }
+    // A bound on the pairs fails the same way at either width, the list left empty.
+    let mut search = NeighborSearch::new();
+    let bounded = Options::new(2.5).max_pairs(1000).wide_indices(true);
+    assert!(matches!(search.compute(&points, &simbox, &bounded), Err(Error::TooManyPairs { limit: 1000 })));
+    assert!(search.list().is_empty() && search.list().wide_pairs().is_none_or(|w| w.is_empty()));
 }

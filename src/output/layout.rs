@@ -39,21 +39,26 @@ impl SortScratch {
 
 /// Puts the rows of `list` in `layout` for `n_points` points. `keep_shifts`: whether the shift
 /// column was asked for (it is stored for the sort in any case, and hidden after it if not).
-/// On failure (out of memory) the list is left empty.
+/// `wide`: 64-bit indices were asked for (the search wrote them in search order; the sorted
+/// layouts widen their sorted rows). On failure (out of memory) the list is left empty.
 pub(crate) fn arrange(
     list: &mut NeighborList,
     layout: Layout,
     n_points: usize,
     keep_shifts: bool,
+    wide: bool,
 ) -> Result<(), Error> {
     list.layout = layout;
+    list.wide_per_atom = wide && layout == Layout::PerAtom;
     list.offsets.clear();
     list.neighbors.clear();
+    list.wide_neighbors.clear();
     if layout != Layout::Pairs {
-        if let Err(error) = sort_rows(list, layout, n_points) {
+        if let Err(error) = sort_rows(list, layout, n_points).and_then(|()| widen_sorted(list, layout, wide)) {
             list.buffers.clear();
             list.offsets.clear();
             list.neighbors.clear();
+            list.wide_neighbors.clear();
             return Err(error);
         }
     }
@@ -68,7 +73,7 @@ pub(crate) fn arrange(
 /// runs of one (i, j) at several shifts (periodic images) by S. For `PerAtom`, the i column
 /// becomes offsets.
 fn sort_rows(list: &mut NeighborList, layout: Layout, n_points: usize) -> Result<(), Error> {
-    let NeighborList { buffers: b, offsets, neighbors, sort, .. } = list;
+    let NeighborList { buffers: b, offsets, neighbors, wide_neighbors, wide_per_atom, sort, .. } = list;
     let rows = b.pairs.len();
     try_resize(offsets, n_points + 1)?;
     if !in_order(b) {
@@ -76,15 +81,38 @@ fn sort_rows(list: &mut NeighborList, layout: Layout, n_points: usize) -> Result
     }
     if layout == Layout::PerAtom {
         counting_starts(offsets, b.pairs.iter().map(|p| p[0]));
-        try_resize(neighbors, rows)?;
-        for (n, p) in neighbors.iter_mut().zip(&b.pairs) {
-            *n = p[1];
+        if *wide_per_atom {
+            try_resize(wide_neighbors, rows)?;
+            for (n, p) in wide_neighbors.iter_mut().zip(&b.pairs) {
+                *n = p[1] as u64;
+            }
+        } else {
+            try_resize(neighbors, rows)?;
+            for (n, p) in neighbors.iter_mut().zip(&b.pairs) {
+                *n = p[1];
+            }
         }
         // The search fills (i, j) rows every call: the buffer keeps its allocation.
         b.pairs.clear();
     } else {
         offsets.clear();
     }
+    Ok(())
+}
+
+/// `SortedPairs` with wide indices: the sorted 32-bit rows become 64-bit ones (`PerAtom`
+/// widened its neighbours as it laid them out).
+fn widen_sorted(list: &mut NeighborList, layout: Layout, wide: bool) -> Result<(), Error> {
+    if !wide || layout != Layout::SortedPairs {
+        return Ok(());
+    }
+    let b = &mut list.buffers;
+    try_resize(&mut b.wide, b.pairs.len())?;
+    for (w, p) in b.wide.iter_mut().zip(&b.pairs) {
+        *w = [p[0] as u64, p[1] as u64];
+    }
+    b.pairs.clear();
+    b.wanted.wide = true;
     Ok(())
 }
 

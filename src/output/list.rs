@@ -46,6 +46,9 @@ pub(crate) struct Wanted {
     pub shifts: bool,
     pub distances: bool,
     pub vectors: bool,
+    /// 64-bit indices, written by the search (`Options::wide_indices` in search order; the
+    /// sorted layouts sort 32-bit rows and widen them as they lay them out).
+    pub wide: bool,
     /// Most rows the list may hold (`Options::max_pairs`).
     pub max_rows: usize,
 }
@@ -53,7 +56,10 @@ pub(crate) struct Wanted {
 impl Wanted {
     /// Bytes of one row of the wanted columns.
     pub fn row_bytes(&self) -> usize {
-        8 + if self.shifts { 12 } else { 0 } + if self.distances { 8 } else { 0 } + if self.vectors { 24 } else { 0 }
+        (if self.wide { 16 } else { 8 })
+            + if self.shifts { 12 } else { 0 }
+            + if self.distances { 8 } else { 0 }
+            + if self.vectors { 24 } else { 0 }
     }
 
     pub fn of(options: &Options) -> Self {
@@ -63,18 +69,20 @@ impl Wanted {
             shifts: options.return_shifts || options.layout != Layout::Pairs,
             distances: options.return_distances,
             vectors: options.return_vectors,
+            wide: options.wide_indices && options.layout == Layout::Pairs,
             max_rows: options.max_pairs.unwrap_or(usize::MAX),
         }
     }
 }
 
-/// Growable pair storage; only the requested columns are filled. Growth is fallible: running
-/// out of memory, or past `Options::max_pairs`, stops the search with `failure` set instead of
-/// aborting the process.
+/// Growable pair storage; only the requested columns are filled, and of the two index
+/// columns only the one of `wanted.wide`. Growth is fallible: running out of memory, or past
+/// `Options::max_pairs`, stops the search with `failure` set instead of aborting the process.
 #[derive(Debug, Default)]
 pub(crate) struct PairBuffers {
     pub wanted: Wanted,
     pub pairs: Vec<[u32; 2]>,
+    pub wide: Vec<[u64; 2]>,
     pub shifts: Vec<[i32; 3]>,
     pub distances: Vec<f64>,
     pub vectors: Vec<[f64; 3]>,
@@ -89,7 +97,8 @@ impl PairBuffers {
     /// Empties the buffers for a new search; columns not wanted are freed.
     pub fn reset(&mut self, wanted: Wanted) {
         self.wanted = wanted;
-        self.pairs.clear();
+        for_column(&mut self.pairs, !wanted.wide);
+        for_column(&mut self.wide, wanted.wide);
         for_column(&mut self.shifts, wanted.shifts);
         for_column(&mut self.distances, wanted.distances);
         for_column(&mut self.vectors, wanted.vectors);
@@ -100,6 +109,7 @@ impl PairBuffers {
     /// Empties the buffers after a failed fill, keeping their allocations.
     pub fn clear(&mut self) {
         self.pairs.clear();
+        self.wide.clear();
         self.shifts.clear();
         self.distances.clear();
         self.vectors.clear();
@@ -107,7 +117,7 @@ impl PairBuffers {
 
     /// The smallest capacity of a wanted column.
     fn capacity(&self) -> usize {
-        let mut cap = self.pairs.capacity();
+        let mut cap = if self.wanted.wide { self.wide.capacity() } else { self.pairs.capacity() };
         if self.wanted.shifts {
             cap = cap.min(self.shifts.capacity());
         }
@@ -131,7 +141,8 @@ impl PairBuffers {
             !wanted || if exact { v.try_reserve_exact(additional) } else { v.try_reserve(additional) }.is_ok()
         }
         let w = self.wanted;
-        column(&mut self.pairs, true, additional, exact)
+        column(&mut self.pairs, !w.wide, additional, exact)
+            && column(&mut self.wide, w.wide, additional, exact)
             && column(&mut self.shifts, w.shifts, additional, exact)
             && column(&mut self.distances, w.distances, additional, exact)
             && column(&mut self.vectors, w.vectors, additional, exact)
@@ -142,7 +153,7 @@ impl PairBuffers {
     #[cold]
     #[inline(never)]
     fn grow(&mut self) -> bool {
-        let (len, limit) = (self.pairs.len(), self.wanted.max_rows);
+        let (len, limit) = (self.len(), self.wanted.max_rows);
         if len >= limit {
             self.failure = Some(Error::TooManyPairs { limit });
             return false;
@@ -162,9 +173,11 @@ impl PairBuffers {
         pairs << self.wanted.full as usize
     }
 
-    /// Rows held.
+    /// Rows held: the index column not in use is empty (a sum, not a branch, on the hot path).
+    #[inline(always)]
     pub fn len(&self) -> usize {
-        self.pairs.len()
+        debug_assert!(if self.wanted.wide { self.pairs.is_empty() } else { self.wide.is_empty() });
+        self.pairs.len() + self.wide.len()
     }
 
     /// Makes room for `rows` rows in every wanted column, growing them to the next power of
@@ -186,6 +199,7 @@ impl PairBuffers {
     pub fn slots(&mut self) -> RowSlots {
         RowSlots {
             pairs: self.pairs.as_mut_ptr(),
+            wide: if self.wanted.wide { self.wide.as_mut_ptr() } else { std::ptr::null_mut() },
             shifts: self.shifts.as_mut_ptr(),
             distances: self.distances.as_mut_ptr(),
             vectors: self.vectors.as_mut_ptr(),
@@ -204,7 +218,11 @@ impl PairBuffers {
         let w = self.wanted;
         // SAFETY: the caller's.
         unsafe {
-            self.pairs.set_len(rows);
+            if w.wide {
+                self.wide.set_len(rows);
+            } else {
+                self.pairs.set_len(rows);
+            }
             if w.shifts {
                 self.shifts.set_len(rows);
             }
@@ -218,7 +236,11 @@ impl PairBuffers {
     }
 
     pub fn bytes(&self) -> usize {
-        vec_bytes(&self.pairs) + vec_bytes(&self.shifts) + vec_bytes(&self.distances) + vec_bytes(&self.vectors)
+        vec_bytes(&self.pairs)
+            + vec_bytes(&self.wide)
+            + vec_bytes(&self.shifts)
+            + vec_bytes(&self.distances)
+            + vec_bytes(&self.vectors)
     }
 
     /// Appends one row; false (with `failure` set) when there is no room and none can be made.
@@ -229,7 +251,7 @@ impl PairBuffers {
     #[must_use]
     #[allow(unsafe_code)]
     fn push(&mut self, i: u32, j: u32, shift: [i32; 3], vector: [f64; 3], d: f64) -> bool {
-        let len = self.pairs.len();
+        let len = self.len();
         if len == self.room && !self.grow() {
             return false;
         }
@@ -237,7 +259,11 @@ impl PairBuffers {
         // SAFETY: `len < room <= capacity()`, the smallest capacity of a wanted column, and
         // every wanted column holds `len` rows (they grow together).
         unsafe {
-            write_row(&mut self.pairs, len, [i, j]);
+            if self.wanted.wide {
+                write_row(&mut self.wide, len, [i as u64, j as u64]);
+            } else {
+                write_row(&mut self.pairs, len, [i, j]);
+            }
             if self.wanted.shifts {
                 write_row(&mut self.shifts, len, shift);
             }
@@ -298,6 +324,9 @@ unsafe fn write_block<T>(column: &mut Vec<T>, len: usize, n: usize, full: bool, 
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct RowSlots {
     pairs: *mut [u32; 2],
+    /// The 64-bit index column where the list has it (null otherwise): chunks hold 32-bit
+    /// rows, widened as they are copied, while they are still in the core's cache.
+    wide: *mut [u64; 2],
     shifts: *mut [i32; 3],
     distances: *mut f64,
     vectors: *mut [f64; 3],
@@ -316,7 +345,7 @@ impl RowSlots {
         self.capacity
     }
 
-    /// Copies the rows of `chunk` to rows `at..at + chunk.len()`.
+    /// Copies the rows of `chunk` (32-bit indices) to rows `at..at + chunk.len()`.
     ///
     /// # Safety
     /// The list the slots were taken from has not been moved or grown since, its wanted
@@ -329,7 +358,14 @@ impl RowSlots {
         // SAFETY: the caller's; the sources are the chunk's own columns, of n rows each when
         // wanted (empty otherwise).
         unsafe {
-            std::ptr::copy_nonoverlapping(chunk.pairs.as_ptr(), self.pairs.add(at), n);
+            debug_assert!(!chunk.wanted.wide);
+            if self.wide.is_null() {
+                std::ptr::copy_nonoverlapping(chunk.pairs.as_ptr(), self.pairs.add(at), n);
+            } else {
+                for (k, &[i, j]) in chunk.pairs.iter().enumerate() {
+                    self.wide.add(at + k).write([i as u64, j as u64]);
+                }
+            }
             if chunk.wanted.shifts {
                 std::ptr::copy_nonoverlapping(chunk.shifts.as_ptr(), self.shifts.add(at), n);
             }
@@ -376,7 +412,7 @@ impl PairSink for PairBuffers {
     #[allow(unsafe_code)]
     fn sorted_rows(&mut self, si: u32, i: u32, rows: &HitRows) -> ControlFlow<()> {
         let w = self.wanted;
-        let len = self.pairs.len();
+        let len = self.len();
         let count = rows.len << w.full as usize;
         if count > self.room - len {
             return each_sorted_pair(self, si, i, rows);
@@ -385,7 +421,12 @@ impl PairSink for PairBuffers {
         // SAFETY: rows len..len + count are below `room`, within every wanted column's
         // capacity, and every wanted column holds `len` rows.
         unsafe {
-            write_block(&mut self.pairs, len, n, full, |k| ([i, rows.j[k]], [rows.j[k], i]));
+            if w.wide {
+                let (i, j) = (i as u64, |k: usize| rows.j[k] as u64);
+                write_block(&mut self.wide, len, n, full, |k| ([i, j(k)], [j(k), i]));
+            } else {
+                write_block(&mut self.pairs, len, n, full, |k| ([i, rows.j[k]], [rows.j[k], i]));
+            }
             if w.shifts {
                 write_block(&mut self.shifts, len, n, full, |k| {
                     let s = rows.shift[k];
@@ -411,22 +452,37 @@ impl PairSink for PairBuffers {
     #[inline(always)]
     fn spare_rows(&mut self, rows: usize) -> Option<SpareRows> {
         let w = self.wanted;
-        if w.distances || w.vectors || self.rows_of(rows) > self.room - self.pairs.len() {
+        if w.distances || w.vectors || self.rows_of(rows) > self.room - self.len() {
             return None;
         }
-        let shifts = if w.shifts { self.shifts.spare_capacity_mut().as_mut_ptr().cast() } else { std::ptr::null_mut() };
-        Some(SpareRows { pairs: self.pairs.spare_capacity_mut().as_mut_ptr().cast(), shifts, full: w.full })
+        fn spare<T>(column: &mut Vec<T>, wanted: bool) -> *mut T {
+            if wanted {
+                column.spare_capacity_mut().as_mut_ptr().cast()
+            } else {
+                std::ptr::null_mut()
+            }
+        }
+        Some(SpareRows {
+            pairs: spare(&mut self.pairs, !w.wide),
+            wide: spare(&mut self.wide, w.wide),
+            shifts: spare(&mut self.shifts, w.shifts),
+            full: w.full,
+        })
     }
 
     #[inline(always)]
     #[allow(unsafe_code)]
     fn added_rows(&mut self, rows: usize) {
-        let (len, rows) = (self.pairs.len(), self.rows_of(rows));
+        let (len, rows) = (self.len(), self.rows_of(rows));
         debug_assert!(len + rows <= self.room);
         // SAFETY: the search wrote rows len..len + rows of every wanted column (`spare_rows`
         // made room for them below `room`, within each wanted column's capacity).
         unsafe {
-            self.pairs.set_len(len + rows);
+            if self.wanted.wide {
+                self.wide.set_len(len + rows);
+            } else {
+                self.pairs.set_len(len + rows);
+            }
             if self.wanted.shifts {
                 self.shifts.set_len(len + rows);
             }
@@ -521,10 +577,14 @@ pub struct NeighborList {
     pub(crate) distance_tests: u64,
     pub(crate) leaf_visits: u64,
     pub(crate) layout: Layout,
+    /// `Layout::PerAtom` with wide indices: the rows' j are in `wide_neighbors`.
+    pub(crate) wide_per_atom: bool,
     /// `Layout::PerAtom`: n_points + 1 row offsets; empty otherwise.
     pub(crate) offsets: Vec<usize>,
-    /// `Layout::PerAtom`: the j of each row; empty otherwise.
+    /// `Layout::PerAtom`: the j of each row; empty otherwise, or with wide indices.
     pub(crate) neighbors: Vec<u32>,
+    /// `Layout::PerAtom` with wide indices: the j of each row; empty otherwise.
+    pub(crate) wide_neighbors: Vec<u64>,
     /// Scratch of the sorted layouts, kept between calls.
     pub(crate) sort: SortScratch,
 }
@@ -536,7 +596,7 @@ impl NeighborList {
     /// assert_eq!(octocell::NeighborList::default().len(), 0);
     /// ```
     pub fn len(&self) -> usize {
-        self.buffers.pairs.len().max(self.neighbors.len())
+        self.buffers.len().max(self.neighbors.len()).max(self.wide_neighbors.len())
     }
 
     /// Whether the list holds no pair.
@@ -549,7 +609,8 @@ impl NeighborList {
     }
 
     /// The pairs (i, j); empty in the [`Layout::PerAtom`] layout, which has
-    /// [`offsets`](Self::offsets) and [`neighbors`](Self::neighbors) instead.
+    /// [`offsets`](Self::offsets) and [`neighbors`](Self::neighbors) instead, and with
+    /// [`Options::wide_indices`], which has [`wide_pairs`](Self::wide_pairs).
     ///
     /// ```
     /// # use octocell::*;
@@ -559,6 +620,21 @@ impl NeighborList {
     /// ```
     pub fn pairs(&self) -> &[[u32; 2]] {
         &self.buffers.pairs
+    }
+
+    /// With [`Options::wide_indices`], the pairs (i, j) as 64-bit indices (None without it,
+    /// and in [`Layout::PerAtom`], which has [`wide_neighbors`](Self::wide_neighbors)).
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let o = Options::new(1.0).wide_indices(true);
+    /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0]], &SimulationBox::open(), &o).unwrap();
+    /// let [i, j] = list.wide_pairs().unwrap()[0];
+    /// assert_eq!((i.min(j), i.max(j)), (0, 1));
+    /// assert!(list.pairs().is_empty());
+    /// ```
+    pub fn wide_pairs(&self) -> Option<&[[u64; 2]]> {
+        self.buffers.wanted.wide.then_some(&self.buffers.wide[..])
     }
 
     /// The layout of the rows.
@@ -594,7 +670,21 @@ impl NeighborList {
     /// assert_eq!(list.neighbors().unwrap(), &[1]);
     /// ```
     pub fn neighbors(&self) -> Option<&[u32]> {
-        (self.layout == Layout::PerAtom).then_some(&self.neighbors[..])
+        (self.layout == Layout::PerAtom && !self.wide_per_atom).then_some(&self.neighbors[..])
+    }
+
+    /// [`Layout::PerAtom`] with [`Options::wide_indices`]: the neighbour j of each row as a
+    /// 64-bit index ([`neighbors`](Self::neighbors) is then None). None otherwise.
+    ///
+    /// ```
+    /// # use octocell::*;
+    /// let o = Options::new(1.0).layout(Layout::PerAtom).wide_indices(true);
+    /// let list = neighbor_list(&[[0.0; 3], [0.5, 0.0, 0.0]], &SimulationBox::open(), &o).unwrap();
+    /// assert_eq!(list.wide_neighbors().unwrap(), &[1]);
+    /// assert!(list.neighbors().is_none());
+    /// ```
+    pub fn wide_neighbors(&self) -> Option<&[u64]> {
+        (self.layout == Layout::PerAtom && self.wide_per_atom).then_some(&self.wide_neighbors[..])
     }
 
     /// The shift S of each pair, if asked for.
@@ -673,7 +763,11 @@ impl NeighborList {
     /// assert!(list.output_bytes() >= 8 + 12);
     /// ```
     pub fn output_bytes(&self) -> usize {
-        self.buffers.bytes() + vec_bytes(&self.offsets) + vec_bytes(&self.neighbors) + self.sort.bytes()
+        self.buffers.bytes()
+            + vec_bytes(&self.offsets)
+            + vec_bytes(&self.neighbors)
+            + vec_bytes(&self.wide_neighbors)
+            + self.sort.bytes()
     }
 
     /// The algorithm that ran (what AUTO resolved to).

@@ -3,7 +3,7 @@
 
 use crate::memory::vec_bytes;
 use crate::options::Options;
-use crate::output::list::{PairBuffers, RowSlots};
+use crate::output::list::{PairBuffers, RowSlots, Wanted};
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex, MutexGuard, OnceLock, PoisonError};
@@ -181,7 +181,8 @@ impl Parallel {
         // The pool's threads are the call's (or rayon's global ones, where the call's could
         // not be started): the rules below hold for as many as run.
         let threads = rayon::current_num_threads();
-        let wanted = out.wanted;
+        // Chunks hold 32-bit indices: a list of 64-bit ones widens them as it copies them.
+        let wanted = Wanted { wide: false, ..out.wanted };
         let rows = out.len();
         let slots = out.slots();
         let waiting = (0..ranges.len()).map(|_| None).collect();

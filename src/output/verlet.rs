@@ -87,7 +87,7 @@ impl Verlet {
             // layout then costs a check, not a sort, between builds.
             let layout = if options.full { Layout::Pairs } else { options.layout };
             let sorted = if layout == Layout::Pairs { Layout::Pairs } else { Layout::SortedPairs };
-            arrange(&mut self.candidates, sorted, points.len(), build_options.return_shifts)
+            arrange(&mut self.candidates, sorted, points.len(), build_options.return_shifts, false)
         });
         if built.is_err() {
             self.clear();
@@ -188,6 +188,7 @@ impl Verlet {
             newton: false,
             max_pairs: None,
             layout: Layout::Pairs,
+            wide_indices: false,
             ..*options
         }
     }

@@ -678,18 +678,26 @@ fn write_hits<const SHIFTED: bool, const IMAGES: bool>(
     spare: SpareRows,
 ) {
     // The list's form decided once a block, not once a pair.
-    match (spare.full, spare.shifts.is_null()) {
-        (false, false) => write_rows::<SHIFTED, IMAGES, false, true>(sorted, slots, shifts, hits, i, spare),
-        (false, true) => write_rows::<SHIFTED, IMAGES, false, false>(sorted, slots, shifts, hits, i, spare),
-        (true, false) => write_rows::<SHIFTED, IMAGES, true, true>(sorted, slots, shifts, hits, i, spare),
-        (true, true) => write_rows::<SHIFTED, IMAGES, true, false>(sorted, slots, shifts, hits, i, spare),
+    macro_rules! write {
+        ($($full:literal, $shifts:literal, $wide:literal;)*) => {
+            match (spare.full, !spare.shifts.is_null(), !spare.wide.is_null()) {
+                $(($full, $shifts, $wide) => {
+                    write_rows::<SHIFTED, IMAGES, $full, $shifts, $wide>(sorted, slots, shifts, hits, i, spare)
+                })*
+            }
+        };
+    }
+    write! {
+        false, true, false; false, false, false; true, true, false; true, false, false;
+        false, true, true; false, false, true; true, true, true; true, false, true;
     }
 }
 
-/// [`write_hits`] into a list that is `FULL` or half, with or without `SHIFTS`.
+/// [`write_hits`] into a list that is `FULL` or half, with or without `SHIFTS`, of `WIDE`
+/// indices or 32-bit ones.
 #[inline(always)]
 #[allow(unsafe_code)]
-fn write_rows<const SHIFTED: bool, const IMAGES: bool, const FULL: bool, const SHIFTS: bool>(
+fn write_rows<const SHIFTED: bool, const IMAGES: bool, const FULL: bool, const SHIFTS: bool, const WIDE: bool>(
     sorted: &SortedPoints,
     slots: &[u32; BLOCK],
     shifts: &[[i32; 3]],
@@ -711,7 +719,7 @@ fn write_rows<const SHIFTED: bool, const IMAGES: bool, const FULL: bool, const S
         unsafe {
             let shift = if SHIFTED { *shifts.add(k) } else { [0; 3] };
             let image_j = if IMAGES { *image.add(sj) } else { [0; 3] };
-            spare.write::<FULL, SHIFTS>(n, i, *order.add(sj), input_shift(shift, image_i, image_j));
+            spare.write::<FULL, SHIFTS, WIDE>(n, i, *order.add(sj), input_shift(shift, image_i, image_j));
         }
         n += 1;
     }

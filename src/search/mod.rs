@@ -79,34 +79,52 @@ pub(crate) trait PairSink {
 /// rows, (i, j, S) and then (j, i, -S).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SpareRows {
+    /// The index column: 32-bit, or 64-bit where the list has those (the other is null).
     pub pairs: *mut [u32; 2],
+    pub wide: *mut [u64; 2],
     pub shifts: *mut [i32; 3],
     pub full: bool,
 }
 
 impl SpareRows {
     /// Writes pair `n` of the room: (i, j) seen through input shift `s`, into a list that is
-    /// `FULL` or half, with or without `SHIFTS` (the caller matches them to `full` and
-    /// `shifts` once, not once a pair).
+    /// `FULL` or half, with or without `SHIFTS`, of 32-bit or `WIDE` indices (the caller
+    /// matches them to `full`, `shifts` and `wide` once, not once a pair: a test per pair of
+    /// which index column to write cost 3% of the 32,768 liquid's search).
     ///
     /// # Safety
     /// `n` is below the rows `spare_rows` was asked for, the list has not changed since, and
-    /// `FULL` and `SHIFTS` are the room's.
+    /// `FULL`, `SHIFTS` and `WIDE` are the room's.
     #[inline(always)]
     #[allow(unsafe_code)]
-    pub unsafe fn write<const FULL: bool, const SHIFTS: bool>(&self, n: usize, i: u32, j: u32, s: [i32; 3]) {
-        debug_assert!(self.full == FULL && self.shifts.is_null() != SHIFTS);
+    pub unsafe fn write<const FULL: bool, const SHIFTS: bool, const WIDE: bool>(
+        &self,
+        n: usize,
+        i: u32,
+        j: u32,
+        s: [i32; 3],
+    ) {
+        debug_assert!(self.full == FULL && self.shifts.is_null() != SHIFTS && self.wide.is_null() != WIDE);
         // SAFETY: the caller's; the room holds `rows` pairs of one or two rows each.
         unsafe {
             if FULL {
-                self.pairs.add(2 * n).write([i, j]);
-                self.pairs.add(2 * n + 1).write([j, i]);
+                if !WIDE {
+                    self.pairs.add(2 * n).write([i, j]);
+                    self.pairs.add(2 * n + 1).write([j, i]);
+                } else {
+                    self.wide.add(2 * n).write([i as u64, j as u64]);
+                    self.wide.add(2 * n + 1).write([j as u64, i as u64]);
+                }
                 if SHIFTS {
                     self.shifts.add(2 * n).write(s);
                     self.shifts.add(2 * n + 1).write([-s[0], -s[1], -s[2]]);
                 }
             } else {
-                self.pairs.add(n).write([i, j]);
+                if !WIDE {
+                    self.pairs.add(n).write([i, j]);
+                } else {
+                    self.wide.add(n).write([i as u64, j as u64]);
+                }
                 if SHIFTS {
                     self.shifts.add(n).write(s);
                 }
