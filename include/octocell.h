@@ -278,6 +278,14 @@ typedef struct octocell_options {
    * OCTOCELL_INVALID_OPTION.
    */
   size_t struct_size;
+  /**
+   * Default false: indices of 32 bits in `pairs` and `neighbors`. True: of 64 bits, for
+   * callers that index with those (numpy's intp, `size_t`), read through
+   * `octocell_wide_indices`; `pairs` and `neighbors` are then NULL. The search writes them
+   * as it finds the rows: widening the 32-bit list afterwards is one more pass over memory.
+   * Added after `struct_size`: a caller built with an older header gets false.
+   */
+  bool wide_indices;
 } octocell_options;
 
 typedef struct octocell_neighbor_list {
@@ -286,7 +294,8 @@ typedef struct octocell_neighbor_list {
    */
   size_t length;
   /**
-   * 2 * length indices: i0, j0, i1, j1, ... (uint32_t: at most 2^32 - 2 points).
+   * 2 * length indices: i0, j0, i1, j1, ... (uint32_t: at most 2^32 - 2 points). NULL in
+   * OCTOCELL_PER_ATOM and with `options.wide_indices` (see `octocell_wide_indices`).
    */
   const uint32_t *pairs;
   /**
@@ -306,7 +315,8 @@ typedef struct octocell_neighbor_list {
    */
   const size_t *offsets;
   /**
-   * OCTOCELL_PER_ATOM: the neighbour j of each of the `length` rows; NULL otherwise.
+   * OCTOCELL_PER_ATOM: the neighbour j of each of the `length` rows; NULL otherwise, and
+   * with `options.wide_indices` (see `octocell_wide_indices`).
    */
   const uint32_t *neighbors;
   /**
@@ -430,6 +440,14 @@ enum octocell_status octocell_neighbors_with_cutoffs(const double *points,
                                                      const struct octocell_options *options,
                                                      const struct octocell_pair_cutoffs *cutoffs,
                                                      struct octocell_neighbor_list *list);
+
+/**
+ * With `options.wide_indices`, the list's indices as 64-bit integers, owned by the list like
+ * its other arrays: in the pair layouts the `2 * length` indices i0, j0, i1, j1, ... (what
+ * `pairs` holds otherwise), in OCTOCELL_PER_ATOM the `length` neighbours j (what `neighbors`
+ * holds otherwise). NULL for NULL, a zeroed list, or a list searched without wide indices.
+ */
+OCTOCELL_API const uint64_t *octocell_wide_indices(const struct octocell_neighbor_list *list);
 
 /**
  * Number of cell searches `list` has run since it was zeroed: one per successful

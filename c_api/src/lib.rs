@@ -197,13 +197,29 @@ pub struct octocell_options {
     /// know (0 from a zeroed struct, or the size of a later version's struct) is
     /// OCTOCELL_INVALID_OPTION.
     pub struct_size: usize,
+    /// Default false: indices of 32 bits in `pairs` and `neighbors`. True: of 64 bits, for
+    /// callers that index with those (numpy's intp, `size_t`), read through
+    /// `octocell_wide_indices`; `pairs` and `neighbors` are then NULL. The search writes them
+    /// as it finds the rows: widening the 32-bit list afterwards is one more pass over memory.
+    /// Added after `struct_size`: a caller built with an older header gets false.
+    pub wide_indices: bool,
 }
 
 /// The size of the options struct of this version.
 const OPTIONS_SIZE: usize = std::mem::size_of::<octocell_options>();
-/// The smallest options struct this library reads: the first version with `struct_size`.
-/// When later versions add fields, calls from code built with this header still work.
-const OLDEST_OPTIONS_SIZE: usize = OPTIONS_SIZE;
+/// The smallest options struct this library reads: the first version with `struct_size`,
+/// which ended there. Calls from code built with that header still work.
+const OLDEST_OPTIONS_SIZE: usize = std::mem::offset_of!(octocell_options, struct_size) + std::mem::size_of::<usize>();
+
+/// Whether `size` is the options size of a header this library knows.
+fn known_options_size(size: usize) -> bool {
+    size == OLDEST_OPTIONS_SIZE || size == OPTIONS_SIZE
+}
+
+/// Whether the caller's options of `size` bytes hold the field at `offset` of `bytes` bytes.
+fn covers(size: usize, offset: usize, bytes: usize) -> bool {
+    offset + bytes <= size
+}
 
 /// A neighbour list. Zero-initialise before first use (`octocell_neighbor_list list = {0};`),
 /// pass it to `octocell_neighbors` as often as needed (its buffers are reused), release it with
@@ -233,7 +249,8 @@ pub struct octocell_pair_cutoffs {
 pub struct octocell_neighbor_list {
     /// Number of pairs.
     pub length: usize,
-    /// 2 * length indices: i0, j0, i1, j1, ... (uint32_t: at most 2^32 - 2 points).
+    /// 2 * length indices: i0, j0, i1, j1, ... (uint32_t: at most 2^32 - 2 points). NULL in
+    /// OCTOCELL_PER_ATOM and with `options.wide_indices` (see `octocell_wide_indices`).
     pub pairs: *const u32,
     /// 3 * length shifts S, or NULL if not requested: r_ij = x_j - x_i + S . box.
     pub shifts: *const i32,
@@ -243,7 +260,8 @@ pub struct octocell_neighbor_list {
     pub vectors: *const f64,
     /// OCTOCELL_PER_ATOM: n_points + 1 row offsets (`pairs` is then NULL); NULL otherwise.
     pub offsets: *const usize,
-    /// OCTOCELL_PER_ATOM: the neighbour j of each of the `length` rows; NULL otherwise.
+    /// OCTOCELL_PER_ATOM: the neighbour j of each of the `length` rows; NULL otherwise, and
+    /// with `options.wide_indices` (see `octocell_wide_indices`).
     pub neighbors: *const u32,
     /// Peak bytes of the part of the search that follows space (tree nodes, leaf tables or
     /// grid cells), counted from the allocations.
@@ -400,6 +418,7 @@ pub extern "C" fn octocell_options_default(cutoff: f64) -> octocell_options {
             _ => octocell_layout::OCTOCELL_PAIRS,
         },
         struct_size: OPTIONS_SIZE,
+        wide_indices: o.wide_indices,
     }
 }
 
@@ -417,7 +436,7 @@ pub unsafe extern "C" fn octocell_options_init(
     if options.is_null() {
         return fail(octocell_status::OCTOCELL_NULL_POINTER, "options is NULL".into());
     }
-    if !(OLDEST_OPTIONS_SIZE..=OPTIONS_SIZE).contains(&size) {
+    if !known_options_size(size) {
         return fail(octocell_status::OCTOCELL_INVALID_OPTION, options_size_message(size));
     }
     let defaults = octocell_options { struct_size: size, ..octocell_options_default(cutoff) };
@@ -433,7 +452,7 @@ fn options_size_message(size: usize) -> String {
         "options.struct_size is 0: start from octocell_options_default or octocell_options_init".into()
     } else {
         format!(
-            "options.struct_size {size} is not a size this library knows ({OLDEST_OPTIONS_SIZE} to {OPTIONS_SIZE} \
+            "options.struct_size {size} is not a size this library knows ({OLDEST_OPTIONS_SIZE} or {OPTIONS_SIZE} \
              bytes, octocell {}): the program was compiled with another version's header",
             env!("CARGO_PKG_VERSION")
         )
@@ -503,9 +522,11 @@ unsafe fn convert<'a>(
         }
     }
     let size = field!(options, struct_size as usize);
-    if !(OLDEST_OPTIONS_SIZE..=OPTIONS_SIZE).contains(&size) {
+    if !known_options_size(size) {
         return Err(fail(OCTOCELL_INVALID_OPTION, options_size_message(size)));
     }
+    let wide_offset = std::mem::offset_of!(octocell_options, wide_indices);
+    let wide_indices = covers(size, wide_offset, 1) && field!(options, wide_indices as u8) != 0;
     let flag = |byte: u8| byte != 0;
     let layout = match field!(options, layout as u32) {
         0 => Layout::Pairs,
@@ -555,7 +576,8 @@ unsafe fn convert<'a>(
         .ghosts(field!(options, ghosts as usize))
         .newton(flag(field!(options, newton as u8)))
         .max_pairs((max_pairs != 0).then_some(max_pairs))
-        .layout(layout);
+        .layout(layout)
+        .wide_indices(wide_indices);
     let points: Cow<'a, [[f64; 3]]> = if n_points == 0 {
         Cow::Borrowed(&[])
     } else if points.align_offset(std::mem::align_of::<f64>()) != 0 {
@@ -771,12 +793,36 @@ unsafe fn neighbors(
 /// Points the caller's list at the arrays of `result`.
 fn point_at(list: &mut octocell_neighbor_list, result: &octocell_core::NeighborList) {
     list.length = result.len();
-    list.pairs = if result.layout() == Layout::PerAtom { ptr::null() } else { result.pairs().as_ptr() as *const u32 };
+    let narrow_pairs = result.layout() != Layout::PerAtom && result.wide_pairs().is_none();
+    list.pairs = if narrow_pairs { result.pairs().as_ptr().cast() } else { ptr::null() };
     list.shifts = result.shifts().map_or(ptr::null(), |s| s.as_ptr() as *const i32);
     list.distances = result.distances().map_or(ptr::null(), |d| d.as_ptr());
     list.vectors = result.vectors().map_or(ptr::null(), |v| v.as_ptr() as *const f64);
     list.offsets = result.offsets().map_or(ptr::null(), |o| o.as_ptr());
     list.neighbors = result.neighbors().map_or(ptr::null(), |n| n.as_ptr());
+}
+
+/// With `options.wide_indices`, the list's indices as 64-bit integers, owned by the list like
+/// its other arrays: in the pair layouts the `2 * length` indices i0, j0, i1, j1, ... (what
+/// `pairs` holds otherwise), in OCTOCELL_PER_ATOM the `length` neighbours j (what `neighbors`
+/// holds otherwise). NULL for NULL, a zeroed list, or a list searched without wide indices.
+#[no_mangle]
+pub unsafe extern "C" fn octocell_wide_indices(list: *const octocell_neighbor_list) -> *const u64 {
+    if list.is_null() {
+        return ptr::null();
+    }
+    // SAFETY: a non-null `list` points to a list the caller zeroed or got from this library.
+    let opaque = unsafe { (*list).opaque };
+    if opaque.is_null() {
+        return ptr::null();
+    }
+    // SAFETY: a non-null `opaque` is the state this library boxed.
+    let result = unsafe { (*(opaque as *const NeighborSearch)).list() };
+    match (result.wide_pairs(), result.wide_neighbors()) {
+        (Some(pairs), _) => pairs.as_ptr().cast(),
+        (None, Some(neighbors)) => neighbors.as_ptr(),
+        (None, None) => ptr::null(),
+    }
 }
 
 /// Number of cell searches `list` has run since it was zeroed: one per successful

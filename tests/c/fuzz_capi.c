@@ -92,6 +92,7 @@ int main(int argc, char **argv) {
             o.leaf_divisions = 1 + (uint32_t)(next() % 4);
             o.n_threads = (uint32_t)(next() % 3);
             o.layout = (octocell_layout)(next() % 3);
+            o.wide_indices = next() % 2;
             if (next() % 3 == 0) {
                 for (int k = 0; k < 3; k++) periodic[k] = false;
                 o.ghosts = (size_t)(next() % (n + 1));
@@ -127,17 +128,22 @@ int main(int argc, char **argv) {
         }
         size_t length = list.length;
         const uint32_t *pairs = list.pairs;
+        const uint64_t *wide_before = octocell_wide_indices(&list);
         octocell_status s = octocell_neighbors(x, n, b, pbc, &o, &list);
         if (s == OCTOCELL_OK) {
             ok++;
-            int bad = list.length > o.max_pairs;
+            unsigned char wide_byte; /* read as the byte it is: random options hold any */
+            memcpy(&wide_byte, &o.wide_indices, 1);
+            const uint64_t *wide = octocell_wide_indices(&list);
+            int bad = list.length > o.max_pairs || (wide_byte != 0) != (wide != NULL);
             if (list.offsets != NULL) { /* the per-atom layout: offsets rising to length */
                 bad = bad || list.pairs != NULL || list.offsets[0] != 0 || list.offsets[n] != list.length;
+                bad = bad || (wide != NULL && list.neighbors != NULL);
                 for (size_t i = 0; i < n && !bad; i++) bad = list.offsets[i] > list.offsets[i + 1];
-                for (size_t p = 0; p < list.length && !bad; p++) bad = list.neighbors[p] >= n;
+                for (size_t p = 0; p < list.length && !bad; p++) bad = (wide ? wide[p] : list.neighbors[p]) >= n;
             } else {
-                bad = bad || (list.length > 0 && list.pairs == NULL);
-                for (size_t p = 0; p < 2 * list.length && !bad; p++) bad = list.pairs[p] >= n;
+                bad = bad || (list.length > 0 && list.pairs == NULL && wide == NULL) || (wide && list.pairs);
+                for (size_t p = 0; p < 2 * list.length && !bad; p++) bad = (wide ? wide[p] : list.pairs[p]) >= n;
             }
             if (bad) {
                 failures++;
@@ -147,7 +153,7 @@ int main(int argc, char **argv) {
             failures++;
             fprintf(stderr, "call %ld: status %u without a name or message\n", calls, (unsigned)s);
         } else if (s != OCTOCELL_TOO_MANY_PAIRS && s != OCTOCELL_OUT_OF_MEMORY &&
-                   (list.length != length || list.pairs != pairs)) {
+                   (list.length != length || list.pairs != pairs || octocell_wide_indices(&list) != wide_before)) {
             failures++;
             fprintf(stderr, "call %ld: %s changed the list\n", calls, octocell_status_name(s));
         }

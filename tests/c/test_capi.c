@@ -1,6 +1,7 @@
 /* Tests of the C ABI against a brute force written here in C (it shares no code with the
  * library), plus every error path: a failed call must leave an earlier list untouched. */
 #include <math.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -505,6 +506,69 @@ static void test_layouts(void) {
     }
 }
 
+/* options.wide_indices: in each layout, half and full, on one and two threads, the 64-bit indices
+ * of octocell_wide_indices are the 32-bit list's, row for row, with `pairs` and `neighbors`
+ * NULL; the accessor is NULL for NULL, a zeroed list and a 32-bit list. A caller built with the
+ * header before the field (options ending at struct_size) gets 32-bit indices. */
+static void test_wide_indices(void) {
+    enum { N = 17000 }; /* above the point count that splits a search into parallel chunks */
+    static double x[3 * N];
+    const double box[9] = {20.0, 0, 0, 1.5, 19.0, 0, 0.5, -0.7, 21.0};
+    const bool periodic[3] = {true, true, true};
+    unsigned seed = 29u;
+    for (size_t k = 0; k < 3 * N; k++) x[k] = lcg(&seed) * 20.0;
+    octocell_neighbor_list zeroed = {0};
+    CHECK(octocell_wide_indices(NULL) == NULL && octocell_wide_indices(&zeroed) == NULL);
+    const octocell_layout layouts[3] = {OCTOCELL_PAIRS, OCTOCELL_SORTED_PAIRS, OCTOCELL_PER_ATOM};
+    for (int form = 0; form < 12; form++) {
+        octocell_options o = octocell_options_default(1.6);
+        o.layout = layouts[form % 3];
+        o.full = form / 3 % 2;
+        o.n_threads = form / 6 + 1;
+        octocell_neighbor_list narrow = {0}, wide = {0};
+        CHECK(octocell_neighbors(x, N, box, periodic, &o, &narrow) == OCTOCELL_OK);
+        CHECK(octocell_wide_indices(&narrow) == NULL);
+        o.wide_indices = true;
+        CHECK(octocell_neighbors(x, N, box, periodic, &o, &wide) == OCTOCELL_OK);
+        const uint64_t *w = octocell_wide_indices(&wide);
+        CHECK(w != NULL && wide.length == narrow.length && narrow.length > 100000);
+        CHECK(wide.pairs == NULL && wide.neighbors == NULL);
+        bool per_atom = o.layout == OCTOCELL_PER_ATOM;
+        size_t bad = 0, n = narrow.length;
+        for (size_t p = 0; w != NULL && p < n && p < wide.length; p++) {
+            if (per_atom)
+                bad += w[p] != narrow.neighbors[p];
+            else
+                bad += w[2 * p] != narrow.pairs[2 * p] || w[2 * p + 1] != narrow.pairs[2 * p + 1];
+            for (int k = 0; k < 3; k++) bad += wide.shifts[3 * p + k] != narrow.shifts[3 * p + k];
+        }
+        for (size_t i = 0; per_atom && i <= N; i++) bad += wide.offsets[i] != narrow.offsets[i];
+        CHECK(bad == 0);
+        /* The same list searched again at 32 bits has no wide indices. */
+        o.wide_indices = false;
+        CHECK(octocell_neighbors(x, N, box, periodic, &o, &wide) == OCTOCELL_OK);
+        CHECK(octocell_wide_indices(&wide) == NULL && (per_atom ? wide.neighbors : wide.pairs) != NULL);
+        octocell_neighbor_list_free(&narrow);
+        octocell_neighbor_list_free(&wide);
+    }
+    /* Options of the header before wide_indices: accepted, and 32-bit indices whatever the
+     * bytes after them hold; sizes between the two are refused. */
+    size_t old_size = offsetof(octocell_options, struct_size) + sizeof(size_t);
+    CHECK(old_size < sizeof(octocell_options));
+    octocell_options old;
+    memset(&old, 0xff, sizeof old);
+    CHECK(octocell_options_init(&old, old_size, 1.5) == OCTOCELL_OK && old.struct_size == old_size);
+    unsigned char after;
+    memcpy(&after, &old.wide_indices, 1);
+    CHECK(after == 0xff); /* not written: the caller's struct ends before it */
+    double two[6] = {0, 0, 0, 1, 0, 0};
+    octocell_neighbor_list list = {0};
+    CHECK(octocell_neighbors(two, 2, NULL, NULL, &old, &list) == OCTOCELL_OK && list.length == 1);
+    CHECK(list.pairs != NULL && octocell_wide_indices(&list) == NULL);
+    CHECK(octocell_options_init(&old, old_size + 1, 1.5) == OCTOCELL_INVALID_OPTION);
+    octocell_neighbor_list_free(&list);
+}
+
 /* octocell_options_init and struct_size: a zeroed struct, a wrong size and an unknown layout
  * are refused with the list untouched. */
 static void test_options_size(void) {
@@ -554,6 +618,7 @@ int main(void) {
     test_ghosts();
     test_layouts();
     test_options_size();
+    test_wide_indices();
     printf("capi: %d passed, %d failed\n", checks - failures, failures);
     return failures == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
 }
