@@ -209,10 +209,11 @@ class NeighborList:
         """Pairs of `points` (N x 3, or ASE Atoms, whose cell and pbc are then used) in `box`
         (3 x 3 rows; ignored on open axes) periodic along `periodic` (a bool or 3 bools).
         `quantities` picks from i, j, P (the pairs as N x 2), S (shifts), d (distances), D
-        (vectors r_ij = x_j - x_i + S . box), returned in that order. With copy=False the d
-        and D arrays, and S, are views of library memory that keep it alive, and the next
-        compute starts a new library list. i, j and P are converted to intp; S is int32, as
-        vesin returns it (octocell.neighbor_list returns it as intp, as ASE does). `ghosts` > 0: the last `ghosts` points are ghost atoms of a
+        (vectors r_ij = x_j - x_i + S . box), returned in that order. With copy=False the arrays
+        are views of library memory that keep it alive (i and j as strided views of P, as
+        vesin's), and the next compute starts a new library list; with copy=True (default) they
+        are copies, i and j contiguous. i, j and P are intp, written so by the library; S is
+        int32, as vesin returns it (octocell.neighbor_list returns it as intp, as ASE does). `ghosts` > 0: the last `ghosts` points are ghost atoms of a
         domain-decomposed code (periodic must be all False): no ghost-ghost pair, owned-ghost
         pairs as (owned, ghost), all of them, or with `newton` only those whose ghost lies
         above the owned point in (z, y, x) order. Raises OctocellError with the library's
@@ -246,7 +247,7 @@ class NeighborList:
         """The list per atom, LAMMPS's `numneigh` / `firstneigh` shape: returns `offsets`
         (N + 1 values; the neighbours of point i are rows offsets[i]:offsets[i + 1]) followed
         by the `quantities` asked for among j, S, d, D, rows sorted by i, then j, then S.
-        Arguments as for `compute`; the i column is not stored (4 bytes per row for j)."""
+        Arguments as for `compute`; the i column is not stored (8 bytes per row for j, an intp)."""
         for q in quantities:
             if q not in "jSdD":
                 raise OctocellError(f"unknown per-atom quantity {q!r}: choose from 'j', 'S', 'd', 'D'")
@@ -273,6 +274,8 @@ class NeighborList:
         options.return_shifts = "S" in quantities
         options.return_distances = "d" in quantities
         options.return_vectors = "D" in quantities
+        # Indices come as intp (64-bit), written so by the library as it finds the rows.
+        options.wide_indices = any(q in quantities for q in "ijP")
         pbc_c = (ctypes.c_bool * 3)(*[bool(p) for p in pbc])
         with self._lock:
             if self._lent and not _unreferenced(self._list):
@@ -297,29 +300,32 @@ class NeighborList:
                 return owner.view(pointer, ctype, shape)
 
             def kept(array):
-                # Columns returned as the library holds them (d, D, int32 shifts) are views
-                # only with copy=False; the others are converted, a copy anyway.
+                # Columns returned as the library holds them (indices, d, D, int32 shifts)
+                # are views only with copy=False; the others are converted, a copy anyway.
                 return array.copy() if copy else array
+
+            def indices(shape):
+                # The library's 64-bit indices (below 2**32: as int64 they are the same).
+                return view(_lib.octocell_wide_indices(ctypes.byref(lst)), ctypes.c_int64, shape).astype(np.intp, copy=False)
 
             out = []
             pairs = columns = None
-            if layout != LAYOUT_PER_ATOM and any(q in quantities for q in "ijP"):
-                pairs = view(lst.pairs, ctypes.c_uint32, (n, 2))
-                if "i" in quantities and "j" in quantities:
+            if layout != LAYOUT_PER_ATOM and options.wide_indices:
+                pairs = indices((n, 2))
+                if copy and "i" in quantities and "j" in quantities:
                     # Both columns in one pass, each contiguous (two strided passes took 1.5x as long).
-                    columns = pairs.T.astype(np.intp)
+                    columns = pairs.T.copy()
             for q in quantities:
                 if q == "o":
-                    out.append(view(lst.offsets, ctypes.c_size_t, (len(positions) + 1,)).astype(np.intp))
+                    out.append(kept(view(lst.offsets, ctypes.c_size_t, (len(positions) + 1,)).view(np.intp)))
                 elif q in "ij" and columns is not None:
                     out.append(columns["ij".index(q)])
-                elif q == "i":
-                    out.append(pairs[:, 0].astype(np.intp))
-                elif q == "j":
-                    column = pairs[:, 1] if pairs is not None else view(lst.neighbors, ctypes.c_uint32, (n,))
-                    out.append(column.astype(np.intp))
+                elif q in "ij":
+                    # copy=False: strided views of the pairs, as vesin returns them.
+                    column = pairs[:, "ij".index(q)] if pairs is not None else indices((n,))
+                    out.append(np.ascontiguousarray(column) if copy else column)
                 elif q == "P":
-                    out.append(pairs.astype(np.intp))
+                    out.append(kept(pairs))
                 elif q == "S":
                     shifts = view(lst.shifts, ctypes.c_int32, (n, 3))
                     out.append(kept(shifts) if self._shift_dtype is np.int32 else shifts.astype(self._shift_dtype))
@@ -328,7 +334,7 @@ class NeighborList:
                 elif q == "D":
                     out.append(kept(view(lst.vectors, ctypes.c_double, (n, 3))))
             # Views of this list keep it alive; the next compute reuses it only if they are gone.
-            views = "dD" + ("S" if self._shift_dtype is np.int32 else "")
+            views = "ijPodD" + ("S" if self._shift_dtype is np.int32 else "")
             self._lent = not copy and n > 0 and any(q in quantities for q in views)
             return tuple(out)
 

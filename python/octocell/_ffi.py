@@ -38,6 +38,7 @@ class Options(ctypes.Structure):
         ("max_pairs", ctypes.c_size_t),
         ("layout", ctypes.c_int),
         ("struct_size", ctypes.c_size_t),
+        ("wide_indices", ctypes.c_bool),
     ]
 
 
@@ -127,6 +128,8 @@ lib.octocell_neighbor_list_free.argtypes = [ctypes.POINTER(List)]
 lib.octocell_neighbor_list_free.restype = None
 lib.octocell_rebuild_count.argtypes = [ctypes.POINTER(List)]
 lib.octocell_rebuild_count.restype = ctypes.c_uint64
+lib.octocell_wide_indices.argtypes = [ctypes.POINTER(List)]
+lib.octocell_wide_indices.restype = ctypes.POINTER(ctypes.c_int64)
 lib.octocell_last_error.restype = ctypes.c_char_p
 lib.octocell_version.restype = ctypes.c_char_p
 

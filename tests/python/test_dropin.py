@@ -143,3 +143,39 @@ def test_half_list_is_the_default_as_in_rust_and_c():
     atoms = molecule("CH4")
     assert len(octocell.NeighborList(1.2).compute(atoms)[0]) == 4
     assert len(octocell.NeighborList(1.2, full_list=True).compute(atoms)[0]) == 8
+
+
+@pytest.mark.parametrize("sorted_", [False, True])
+@pytest.mark.parametrize("n_threads", [1, 2])
+def test_indices_are_intp_views_of_the_library_list_as_vesin_gives_them(sorted_, n_threads):
+    """i, j and P come as intp, written so by the library: with copy=False, views of its list
+    (i and j strided views of P, as vesin's copy=False gives them) that outlive the next
+    compute; with copy=True, contiguous copies. The pairs are vesin's, and the per-atom j is the
+    sorted j. 17,000 points: two threads split the search into chunks, widened as they are
+    copied into the list."""
+    rng = np.random.default_rng(12)
+    box = np.diag([21.0, 20.0, 22.0])
+    x = rng.random((17000, 3)) @ box
+    nl = octocell.NeighborList(1.6, False, sorted=sorted_, n_threads=n_threads)
+    i, j, P, S = nl.compute(x, box, True, "ijPS", copy=False)
+    assert i.dtype == j.dtype == P.dtype == np.intp and P.shape == (len(i), 2) and len(i) > 100000
+    assert np.shares_memory(i, P) and np.shares_memory(j, P) and not P.flags.owndata
+    assert np.array_equal(i, P[:, 0]) and np.array_equal(j, P[:, 1])
+    ci, cj, cP, cS = nl.compute(x, box, True, "ijPS")
+    assert ci.flags.c_contiguous and cj.flags.c_contiguous and cP.flags.owndata
+    for got, want in zip((ci, cj, cP, cS), (i, j, P, S)):
+        assert np.array_equal(got, want)
+    kept = P.copy()
+    nl.compute(x + 0.5, box, True, "ijPS", copy=False)
+    assert np.array_equal(P, kept), "the next compute wrote into the view's list"
+    vi, vj, vS = vesin.NeighborList(cutoff=1.6, full_list=False).compute(x, box, True, "ijS")
+
+    def keys(i, j, S):
+        ci, cj, cS, _, _ = canonical(i, j, S, np.zeros(len(i)), np.zeros((len(i), 3)))
+        return set(zip(ci.tolist(), cj.tolist(), map(tuple, cS.tolist())))
+
+    assert keys(i, j, S) == keys(vi, vj, vS) and len(keys(i, j, S)) == len(i)
+    if sorted_:
+        offsets, j2 = nl.compute_per_atom(x, box, True, "j", copy=False)
+        assert offsets.dtype == j2.dtype == np.intp and np.array_equal(j2, j)
+        assert np.array_equal(np.repeat(np.arange(len(x)), np.diff(offsets)), i)
