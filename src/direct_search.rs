@@ -349,7 +349,7 @@ fn leaf_pairs<L: LeafSet, D: Destination>(
     }
     if threads > 1 && points >= PARALLEL_POINTS {
         if let Some(buffers) = out.buffers() {
-            let per_chunk = parallel.chunk_items(LEAF_CHUNKS, buffers.wanted.row_bytes());
+            let per_chunk = parallel.chunk_items(LEAF_CHUNKS, buffers.wanted);
             let ranges = leaf_chunks(&set.sorted().start, points, per_chunk);
             let work = |range: &Range<usize>, neighborhood: &mut Neighborhood, buffer: &mut PairBuffers| {
                 let _ = search_leaves(binning, set, rule.owned, range.clone(), neighborhood, &mut rule.sink(buffer));

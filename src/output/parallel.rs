@@ -141,15 +141,15 @@ pub(crate) struct Parallel {
 }
 
 impl Parallel {
-    /// Items per chunk of this kind of work for rows of `row_bytes`, from the rows per item of
-    /// its last run. Chunks need not be the same from call to call: the list is the same
-    /// whatever they are (ranges appended in order).
-    pub fn chunk_items(&self, chunking: Chunking, row_bytes: usize) -> usize {
+    /// Items per chunk of this kind of work for a list of the `wanted` columns, from the rows
+    /// per item of its last run. Chunks need not be the same from call to call: the list is
+    /// the same whatever they are (ranges appended in order).
+    pub fn chunk_items(&self, chunking: Chunking, wanted: Wanted) -> usize {
         let (rows, items) = self.last_run[chunking.kind];
         if rows == 0 || items == 0 {
             return chunking.first;
         }
-        (CHUNK_BYTES / row_bytes * items / rows).clamp(chunking.fewest, chunking.most)
+        (CHUNK_BYTES / chunk_columns(wanted).row_bytes() * items / rows).clamp(chunking.fewest, chunking.most)
     }
 
     /// Runs `work` over `ranges` (that cover `items` points or candidates) on the threads of
@@ -181,8 +181,7 @@ impl Parallel {
         // The pool's threads are the call's (or rayon's global ones, where the call's could
         // not be started): the rules below hold for as many as run.
         let threads = rayon::current_num_threads();
-        // Chunks hold 32-bit indices: a list of 64-bit ones widens them as it copies them.
-        let wanted = Wanted { wide: false, ..out.wanted };
+        let wanted = chunk_columns(out.wanted);
         let rows = out.len();
         let slots = out.slots();
         let waiting = (0..ranges.len()).map(|_| None).collect();
@@ -273,6 +272,12 @@ impl Parallel {
     pub fn chunk_bytes(&self) -> usize {
         self.buffers.iter().map(PairBuffers::bytes).sum::<usize>() + vec_bytes(&self.buffers)
     }
+}
+
+/// The columns of a chunk of a list of the `wanted` columns: the same, with 32-bit indices (a
+/// list of 64-bit ones widens them as it copies them, while they are in the core's cache).
+fn chunk_columns(wanted: Wanted) -> Wanted {
+    Wanted { wide: false, ..wanted }
 }
 
 /// The chunks that wait for the ones before them and the rows given so far: under one lock,

@@ -116,7 +116,7 @@ impl Verlet {
         if threads == 1 || candidates < PARALLEL_CANDIDATES {
             let _ = self.filter(points, options, cutoffs, 0..candidates, &mut list.buffers);
         } else {
-            let per_chunk = parallel.chunk_items(FILTER_CHUNKS, list.buffers.wanted.row_bytes());
+            let per_chunk = parallel.chunk_items(FILTER_CHUNKS, list.buffers.wanted);
             let ranges = candidate_chunks(candidates, per_chunk);
             let work = |range: &Range<usize>, _: &mut (), buffer: &mut PairBuffers| {
                 let _ = self.filter(points, options, cutoffs, range.clone(), buffer);
