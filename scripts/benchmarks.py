@@ -11,7 +11,9 @@ harness); LAMMPS (serial `lmp`, `neighbor 0.0 bin`, `neigh_modify every 1 delay 
 Neigh time per build over 20 steps, in the same rounds); vesin, matscipy, matscipy-neighbours, scipy's cKDTree, freud and ASE from
 Python. Times: native codes 15 calls (100 below 10,000 points, 1,000 below 500) in each of 3 alternating rounds, Python codes 5 whole calls with output arrays (ASE 3, or 1
 above 11,000 points); the tables give the median and the fastest, the targets use the fastest. Half-pair counts are compared: r < cutoff for every code but LAMMPS and scipy, which
-count r <= cutoff (octocell reports both). ASE and matscipy get the box's rows on periodic axes and
+count r <= cutoff (octocell reports both). Every one-thread run is pinned to one core, the same for
+every code (`OCTOCELL_BENCH_CORE`, default the last core the script may use); two-thread runs and
+freud get every core. ASE and matscipy get the box's rows on periodic axes and
 the points' extent on open ones; scipy a box size of 0 on open axes.
 """
 import argparse
@@ -33,6 +35,15 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 NATIVE = os.path.join(ROOT, "target", "lto", "bench_native")
 DENSITY = 0.8442
 PYTHON_CODES = ["octocell-python", "vesin", "matscipy", "matscipy-neighbours", "scipy", "freud", "ase"]
+# Every one-thread run is pinned to one core, the same for every code: on the 2-core machines
+# here one core ran the same calls up to 1.55x slower than the other for minutes at a time, and
+# a child landed on either, so a ratio measured on two cores said more about the cores than the
+# codes. Two-thread runs and freud (which threads by itself) get every core.
+ONE_CORE = int(os.environ.get("OCTOCELL_BENCH_CORE", max(os.sched_getaffinity(0))))
+
+
+def on_one_core():
+    os.sched_setaffinity(0, {ONE_CORE})
 
 
 # ---------------------------------------------------------------- systems
@@ -226,9 +237,12 @@ def run_python_code(code, directory, repeats):
     return {**result, "ms": times, "pairs": int(pairs), "rss_growth": max(0, peak - before)}
 
 
-def run_child(command, timeout):
-    """Runs a child and returns its last stdout line as JSON (it reports its own memory)."""
-    with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) as child:
+def run_child(command, timeout, pinned):
+    """Runs a child (`pinned` to `ONE_CORE`) and returns its last stdout line as JSON (it
+    reports its own memory)."""
+    preexec = on_one_core if pinned else None
+    with subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                          preexec_fn=preexec) as child:
         try:
             out, err = child.communicate(timeout=timeout)
         except subprocess.TimeoutExpired:
@@ -258,7 +272,8 @@ def run_lammps(directory, workdir):
                         f"neigh_modify every 1 delay 0 check no\nfix 1 all nve\nrun {steps}\n")
         log = os.path.join(workdir, f"log.{mode}")
         command = ["lmp", "-in", script, "-log", log, "-screen", "none", "-nocite"]
-        child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        child = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                 preexec_fn=on_one_core)
         _, status, usage = os.wait4(child.pid, 0)
         child.returncode = os.waitstatus_to_exitcode(status)
         text = open(log).read() if os.path.exists(log) else ""
@@ -339,13 +354,14 @@ def measure(name, system, cutoff, codes, workdir, timeout):
             if code == "lammps":
                 row = run_lammps(directory, directory)
             elif code not in PYTHON_CODES:
-                row = run_child([NATIVE, directory, code, str(threads), str(native_calls(len(system[0])))], timeout)
+                command = [NATIVE, directory, code, str(threads), str(native_calls(len(system[0])))]
+                row = run_child(command, timeout, pinned=threads == 1)
             else:
                 continue
             native[code, threads] = merge_rounds(native.get((code, threads)), row)
     for code, threads in codes:
         if code in PYTHON_CODES:
-            row = run_child([sys.executable, __file__, "--run", code, directory, "5"], timeout)
+            row = run_child([sys.executable, __file__, "--run", code, directory, "5"], timeout, pinned=code != "freud")
         else:
             row = native[code, threads]
         row.setdefault("code", code)
@@ -641,6 +657,8 @@ def write_report(results, figures, problems, seconds, args):
              "Every code ran in its own process on the same positions; native codes: 15 calls (100 below 10,000 points, 1,000 below 500) in each of 3 alternating rounds, "
              "Python: 5 whole calls including output arrays (ASE fewer), LAMMPS: its Neigh time per build over 20 steps, in each of the 3 rounds "
              "(serial `lmp`, `neighbor 0.0 bin`, `neigh_modify every 1 delay 0 check no`, `pair_style zero`). "
+             f"Every one-thread run was pinned to core {ONE_CORE} (one core for every code: the cores of this "
+             "machine ran the same calls at speeds up to 1.55x apart); two-thread runs and freud had every core. "
              "Half lists everywhere (full lists halved). `cell_bytes` is what octocell's cells take, "
              "`search_bytes` everything its search held; peak RSS growth is each process's peak resident "
              "set over its state before the calls (for LAMMPS: over a run that only reads the data file). "

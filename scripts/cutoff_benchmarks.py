@@ -78,7 +78,7 @@ def write(directory, points, rows, periodic, radii):
 
 def run_native(directory, code, repeats):
     command = [benchmarks.NATIVE, directory, code, "1", str(repeats)]
-    return benchmarks.run_child(command, 600)
+    return benchmarks.run_child(command, 600, pinned=True)
 
 
 def run_python(code, points, rows, periodic, radii, repeats):
@@ -120,7 +120,8 @@ def run_lammps(points, rows, periodic, radii, types, mode, workdir):
                 "neigh_modify every 1 delay 0 check no\nfix 1 all nve\nrun 5\n")
     log = os.path.join(workdir, f"log.{mode}")
     done = subprocess.run(["lmp", "-in", script, "-log", log, "-screen", "none", "-nocite"],
-                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=1200)
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=1200,
+                          preexec_fn=benchmarks.on_one_core)
     text = open(log).read() if os.path.exists(log) else ""
     if done.returncode != 0 or "ERROR" in text:
         error = next((line for line in text.splitlines() if "ERROR" in line), f"exit {done.returncode}")

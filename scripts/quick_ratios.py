@@ -40,7 +40,7 @@ CALLS = {"dense_1000": 100, "gas_10000": 25, "floor": 8, "slab": 100}
 
 
 def fastest_call(native, directory, code, calls=5):
-    row = benchmarks.run_child([native, directory, code, "1", str(calls)], 600)
+    row = benchmarks.run_child([native, directory, code, "1", str(calls)], 600, pinned=True)
     return (min(row["ms"]), row["pairs"]) if "ms" in row else (None, None)
 
 
