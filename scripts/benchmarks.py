@@ -35,11 +35,12 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 NATIVE = os.path.join(ROOT, "target", "lto", "bench_native")
 DENSITY = 0.8442
 PYTHON_CODES = ["octocell-python", "vesin", "matscipy", "matscipy-neighbours", "scipy", "freud", "ase"]
-# Every one-thread run is pinned to one core, the same for every code: on the 2-core machines
-# here one core ran the same calls up to 1.55x slower than the other for minutes at a time, and
-# a child landed on either, so a ratio measured on two cores said more about the cores than the
-# codes. Two-thread runs and freud (which threads by itself) get every core.
+# One core for every one-thread run: on the 2-core machines here one core ran the same calls up
+# to 1.55x slower than the other for minutes at a time, and a child landed on either.
 ONE_CORE = int(os.environ.get("OCTOCELL_BENCH_CORE", max(os.sched_getaffinity(0))))
+if ONE_CORE not in os.sched_getaffinity(0):
+    raise SystemExit(f"OCTOCELL_BENCH_CORE={ONE_CORE}: not a core this script may run on "
+                     f"({sorted(os.sched_getaffinity(0))})")
 
 
 def on_one_core():
@@ -657,8 +658,8 @@ def write_report(results, figures, problems, seconds, args):
              "Every code ran in its own process on the same positions; native codes: 15 calls (100 below 10,000 points, 1,000 below 500) in each of 3 alternating rounds, "
              "Python: 5 whole calls including output arrays (ASE fewer), LAMMPS: its Neigh time per build over 20 steps, in each of the 3 rounds "
              "(serial `lmp`, `neighbor 0.0 bin`, `neigh_modify every 1 delay 0 check no`, `pair_style zero`). "
-             f"Every one-thread run was pinned to core {ONE_CORE} (one core for every code: the cores of this "
-             "machine ran the same calls at speeds up to 1.55x apart); two-thread runs and freud had every core. "
+             f"Every one-thread run was pinned to core {ONE_CORE}, the same for every code; two-thread runs and "
+             "freud had every core. "
              "Half lists everywhere (full lists halved). `cell_bytes` is what octocell's cells take, "
              "`search_bytes` everything its search held; peak RSS growth is each process's peak resident "
              "set over its state before the calls (for LAMMPS: over a run that only reads the data file). "
